@@ -6,6 +6,11 @@ Python loop, no ROS. Each controlled run is compared with an uncontrolled run of
 (same seed): regular waves by roll amplitude, irregular waves by roll RMS, both over the window
 after switch-on given below. Designs use the plant's own constant-coefficient model
 (:func:`ship_sim.cruise.model.linear_model`) for the same speed and pod dynamics.
+
+Irregular cases run on several seas (seeds) and report the mean and spread, because one 200 s RMS
+window of a 21.5 s roll swings by +-10-15 points with the random phases; orderings are counted seed
+by seed on the same sea. Beside them, the expected reduction of the linear closed loop
+(:mod:`roll_stabilizer.analysis`), which has no seed and no saturation.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
+from tqdm import tqdm
 
 from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabilizer_config
 from roll_stabilizer.controller import FwLqrController, step
@@ -39,7 +45,7 @@ PAPER_WEIGHTING = {"nominal": 73.2, "roll_peak": 76.5, "wave_peak": 80.2, "wave_
 #: Table 5 as printed: omega_d [rad/s] -> (max pod rate [printed rad/s, read deg/s], roll RMS reduction [%]).
 PAPER_TABLE5 = {3.0: (1.37, -11.46), 2.0: (3.05, 8.35), 0.8: (7.69, 25.51), 0.4: (11.58, 31.13)}
 #: Slower pods than the paper's, to find where the fixed design starts to amplify roll (no paper value).
-EXTRA_OMEGA_D = (0.2,)
+EXTRA_OMEGA_D = (0.3, 0.2)
 
 
 @dataclass(frozen=True)
@@ -147,23 +153,29 @@ def roll_spectrum_peak(ship, hs: float, t0: float) -> float:
     return float(w[np.argmax(s)])
 
 
-def run_regular(base: StabilizerConfig, seed: int) -> tuple[list[dict], dict]:
-    """Table 3: LQR, 1 m beam waves at 0.3 rad/s, 23 and 7 kn, fin / pod / fin + pod."""
+def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
+    """Table 3: LQR, 1 m beam waves at 0.3 rad/s, 23 and 7 kn, fin / pod / fin + pod.
+
+    ``expected_pct`` is the steady-state reduction of the linear closed loop at 0.3 rad/s
+    (:func:`roll_stabilizer.analysis.closed_loop_rao`; no saturation).
+    """
+    from roll_stabilizer.analysis import closed_loop_rao
     from ship_sim.cruise.waves import WavesConfig
 
     waves = WavesConfig(kind="regular", amplitude=1.0, frequency=0.3, direction=BEAM)
     rows, traces = [], {}
     for speed in (23.0, 7.0):
-        ship = build_ship(speed, waves, seed)
+        ship = build_ship(speed, waves, 0)  # regular waves: no random phases
         ref = simulate(ship, None, base.switch_on_time)
         a0 = amplitude(ref, REGULAR_WINDOW)
         for acts in (("fin",), ("pod",), ("fin", "pod")):
             d = _design(_config(base, method=DesignMethod.LQR.value, actuators=acts), ship)
             tr = simulate(ship, d.controller, base.switch_on_time)
             a1 = amplitude(tr, REGULAR_WINDOW)
+            h_on, h_off = (abs(closed_loop_rao(ship.model, c, np.array([waves.frequency]), BEAM)[0, 1]) for c in (d.controller, None))
             rows.append(dict(speed_kn=speed, actuators="+".join(acts), design_frequency_rad_s=d.design_frequency,
                              roll_amplitude_off_deg=math.degrees(a0), roll_amplitude_on_deg=math.degrees(a1),
-                             reduction_pct=reduction(a1, a0), paper_pct=PAPER_REGULAR[(speed, acts)]))
+                             reduction_pct=reduction(a1, a0), expected_pct=reduction(h_on, h_off), paper_pct=PAPER_REGULAR[(speed, acts)]))
             traces[(speed, acts)] = tr
     return rows, traces
 
@@ -181,18 +193,51 @@ class Sea:
         """Wave-spectrum peak 2 pi / T0 [rad/s]."""
         return 2.0 * math.pi / self.t0
 
+    def waves(self):
+        """The plant's ``WavesConfig`` of this sea, abeam (``BEAM``)."""
+        from ship_sim.cruise.waves import WavesConfig
 
-def run_irregular(base: StabilizerConfig, sea: Sea, seed: int, low_gain: float) -> tuple[dict, dict]:
-    """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases."""
-    from ship_sim.cruise.waves import WavesConfig
+        return WavesConfig(kind="irregular", significant_height=self.hs, modal_period=self.t0, direction=BEAM)
 
-    waves = WavesConfig(kind="irregular", significant_height=sea.hs, modal_period=sea.t0, direction=BEAM)
-    ship = build_ship(23.0, waves, seed)
+
+def expected_reduction(ship, controller: FwLqrController, sea: Sea, stability_frequency: float) -> float:
+    """Expected roll RMS reduction [%] of the linear closed loop in a stationary ``sea`` (no saturation).
+
+    :func:`roll_stabilizer.analysis.closed_loop_rao` integrated over the ITTC spectrum, against the
+    open loop. NaN when the closed loop of the constant-coefficient model at ``stability_frequency``
+    [rad/s] (the design frequency) is unstable: no stationary RMS exists.
+    """
+    from roll_stabilizer.analysis import closed_loop_poles, closed_loop_rao, spectral_rms
+    from ship_sim.cruise.model import linear_model
+    from ship_sim.cruise.waves import ittc_spectrum
+
+    db = ship.model.db
+    omega = np.linspace(max(db.omega_min, 0.1), min(db.omega_max, 2.5), 2000)
+    lm = linear_model(ship.model, stability_frequency)
+    if np.max(closed_loop_poles(lm.A, lm.B, controller).real) >= 0.0:
+        return float("nan")
+    s = ittc_spectrum(sea.hs, sea.t0)(omega)
+    off = spectral_rms(closed_loop_rao(ship.model, None, omega, BEAM)[:, 1], s, omega)
+    on = spectral_rms(closed_loop_rao(ship.model, controller, omega, BEAM)[:, 1], s, omega)
+    return reduction(on, off)
+
+
+def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
+
+
+def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float) -> tuple[dict, dict]:
+    """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases.
+
+    Each case runs the paper's protocol (400 s, on at 200 s, RMS over 200-400 s) on every seed's
+    sea, against the uncontrolled run of the same sea, and is also evaluated in the frequency
+    domain (:func:`expected_reduction`). The orderings are judged seed by seed (paired: same sea).
+    """
+    design_ship = build_ship(23.0, None, 0)
     cfg = _config(base, actuators=("fin", "pod"))
-    ref = simulate(ship, None, cfg.switch_on_time)
-    r0 = rms(ref, IRREGULAR_WINDOW)
     gain = cfg.fwlqr.roll_weight.peak_gain
-    roll_peak = roll_spectrum_peak(ship, sea.hs, sea.t0)
+    roll_peak = roll_spectrum_peak(design_ship, sea.hs, sea.t0)
     cases = {
         "lqr": _config(cfg, method=DesignMethod.LQR.value),
         "nominal": _fw(cfg, None, gain),
@@ -200,20 +245,40 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seed: int, low_gain: float) 
         "wave_peak": _fw(cfg, sea.peak, gain),
         "wave_peak_low": _fw(cfg, sea.peak, low_gain),
     }
+    designs = {name: _design(c, design_ship) for name, c in cases.items()}
+    per_seed = {name: [] for name in cases}
+    off_deg = []
+    traces: dict[str, Any] = {}
+    for seed in seeds:
+        ship = build_ship(23.0, sea.waves(), seed)
+        ref = simulate(ship, None, cfg.switch_on_time)
+        r0 = rms(ref, IRREGULAR_WINDOW)
+        off_deg.append(math.degrees(r0))
+        if not traces:
+            traces["none"] = ref
+        for name, d in designs.items():
+            tr = simulate(ship, d.controller, cfg.switch_on_time)
+            per_seed[name].append(reduction(rms(tr, IRREGULAR_WINDOW), r0))
+            if name not in traces:
+                traces[name] = (tr, d)
     out: dict[str, Any] = dict(sea=sea.label, significant_height_m=sea.hs, modal_period_s=sea.t0, wave_peak_rad_s=sea.peak,
-                               roll_spectrum_peak_rad_s=roll_peak, roll_rms_off_deg=math.degrees(r0), cases={})
-    traces: dict[str, Any] = {"none": ref}
-    for name, c in cases.items():
-        d = _design(c, ship)
-        tr = simulate(ship, d.controller, c.switch_on_time)
-        r1 = rms(tr, IRREGULAR_WINDOW)
+                               roll_spectrum_peak_rad_s=roll_peak, seeds=list(seeds), roll_rms_off_deg=_mean_sd(off_deg)[0], cases={})
+    for name, d in designs.items():
+        mean, sd = _mean_sd(per_seed[name])
         paper = PAPER_IRREGULAR["lqr"] if name == "lqr" else PAPER_WEIGHTING[name]
         out["cases"][name] = dict(design_frequency_rad_s=d.design_frequency, weight_peak_rad_s=None if d.w11 is None else _peak_of(d),
                                   weight_peak_gain=None if d.w11 is None else float(np.max(d.w11.magnitude(np.linspace(0.01, 3, 3000)))),
-                                  roll_rms_on_deg=math.degrees(r1), reduction_pct=reduction(r1, r0), paper_pct=paper,
-                                  design_time_s=d.design_time)
-        traces[name] = (tr, d)
-    out["fwlqr_vs_lqr"] = dict(lqr_pct=out["cases"]["lqr"]["reduction_pct"], fwlqr_pct=out["cases"]["wave_peak"]["reduction_pct"],
+                                  reduction_pct=mean, reduction_sd_pct=sd, reduction_per_seed_pct=per_seed[name],
+                                  expected_pct=expected_reduction(design_ship, d.controller, sea, d.design_frequency), paper_pct=paper, design_time_s=d.design_time)
+    c = out["cases"]
+    wins = lambda a, b: int(sum(x > y for x, y in zip(per_seed[a], per_seed[b])))  # noqa: E731
+    others = ("nominal", "roll_peak", "wave_peak_low")
+    out["orderings"] = {
+        "fwlqr_beats_lqr": dict(seeds_won=wins("wave_peak", "lqr"), of=len(seeds), expected=c["wave_peak"]["expected_pct"] > c["lqr"]["expected_pct"]),
+        "wave_peak_best_of_four": dict(seeds_won=int(sum(all(per_seed["wave_peak"][i] > per_seed[o][i] for o in others) for i in range(len(seeds)))),
+                                       of=len(seeds), expected=all(c["wave_peak"]["expected_pct"] > c[o]["expected_pct"] for o in others)),
+    }
+    out["fwlqr_vs_lqr"] = dict(lqr_pct=c["lqr"]["reduction_pct"], fwlqr_pct=c["wave_peak"]["reduction_pct"],
                                paper_lqr_pct=PAPER_IRREGULAR["lqr"], paper_fwlqr_pct=PAPER_IRREGULAR["fwlqr"])
     return out, traces
 
@@ -223,36 +288,53 @@ def _peak_of(d: StabilizerDesign) -> float:
     return float(w[np.argmax(d.w11.magnitude(w))])
 
 
-def run_pod_rate(base: StabilizerConfig, sea: Sea, seed: int) -> tuple[list[dict], dict]:
+def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tuple[list[dict], dict]:
     """Table 5: 7 kn, FW-LQR (wave-peak weight), pods only, omega_d = 3.0, 2.0, 0.8, 0.4 rad/s (and slower).
 
-    Each omega_d runs twice: with a gain redesigned for that pod, and with the gain designed for the
-    vessel file's pod (3 rad/s) while the pod is slowed (the reading under which a slow pod can
-    make roll worse: the controller expects a faster actuator than it has).
+    The primary reading ("fixed") keeps the gain designed for the vessel file's pod (omega_d 3 rad/s)
+    while the pod is slowed, as a ship's stabilizer would be tuned once for its catalogue pod; the
+    paper's "a slow pod makes roll worse" is then a closed loop that the slow pod destabilises
+    (``max_real_pole_per_s`` > 0: roll grows until the pod saturates). "Redesigned" designs the gain
+    knowing each omega_d: an LQR that knows its actuator never amplifies the roll this way.
     """
-    from ship_sim.cruise.waves import WavesConfig
+    from roll_stabilizer.analysis import closed_loop_poles
+    from ship_sim.cruise.model import linear_model
 
-    waves = WavesConfig(kind="irregular", significant_height=sea.hs, modal_period=sea.t0, direction=BEAM)
     cfg = _fw(_config(base, actuators=("pod",)), sea.peak, base.fwlqr.roll_weight.peak_gain)
-    nominal_ship = build_ship(7.0, waves, seed)
-    ref = simulate(nominal_ship, None, cfg.switch_on_time)
-    r0 = rms(ref, IRREGULAR_WINDOW)
-    fixed = _design(cfg, nominal_ship)  # designed for the catalogue pod (omega_d of the vessel file)
-    rows, traces = [], {"none": ref}
+    fixed = _design(cfg, build_ship(7.0, None, 0))  # designed for the catalogue pod (omega_d of the vessel file)
+    refs = {seed: build_ship(7.0, sea.waves(), seed) for seed in seeds}
+    r0 = {seed: rms(simulate(ship, None, cfg.switch_on_time), IRREGULAR_WINDOW) for seed, ship in refs.items()}
+    rows, traces = [], {"none": simulate(refs[seeds[0]], None, cfg.switch_on_time)}
     cases = {**PAPER_TABLE5, **{wd: (None, None) for wd in EXTRA_OMEGA_D}}
     for wd, (paper_rate, paper_red) in cases.items():
-        ship = build_ship(7.0, waves, seed, pod_natural_frequency=wd)
-        d = _design(cfg, ship)  # redesigned knowing the pod's omega_d
-        tr = simulate(ship, d.controller, cfg.switch_on_time)
-        tr_fixed = simulate(ship, fixed.controller, cfg.switch_on_time)
-        sel = tr.t >= cfg.switch_on_time
-        r1, r2 = rms(tr, IRREGULAR_WINDOW), rms(tr_fixed, IRREGULAR_WINDOW)
-        rows.append(dict(omega_d_rad_s=wd, max_pod_rate_deg_s=math.degrees(float(np.max(np.abs(tr.pod_rate[sel])))),
-                         roll_rms_off_deg=math.degrees(r0), roll_rms_on_deg=math.degrees(r1), reduction_pct=reduction(r1, r0),
-                         fixed_design_max_pod_rate_deg_s=math.degrees(float(np.max(np.abs(tr_fixed.pod_rate[sel])))),
-                         fixed_design_reduction_pct=reduction(r2, r0), paper_max_rate=paper_rate, paper_pct=paper_red))
-        traces[wd] = tr
+        plant = build_ship(7.0, None, 0, pod_natural_frequency=wd)
+        redesigned = _design(cfg, plant)
+        lm = linear_model(plant.model, fixed.design_frequency)
+        result: dict[str, Any] = dict(omega_d_rad_s=wd, paper_max_rate=paper_rate, paper_pct=paper_red,
+                                      fixed_max_real_pole_per_s=float(np.max(closed_loop_poles(lm.A, lm.B, fixed.controller).real)))
+        for label, d in (("fixed", fixed), ("redesigned", redesigned)):
+            red, rate = [], []
+            for seed in seeds:
+                ship = build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd)
+                tr = simulate(ship, d.controller, cfg.switch_on_time)
+                red.append(reduction(rms(tr, IRREGULAR_WINDOW), r0[seed]))
+                rate.append(math.degrees(float(np.max(np.abs(tr.pod_rate[tr.t >= cfg.switch_on_time])))))
+                if label == "fixed" and seed == seeds[0]:
+                    traces[wd] = tr
+            mean, sd = _mean_sd(red)
+            result.update({f"{label}_reduction_pct": mean, f"{label}_reduction_sd_pct": sd, f"{label}_reduction_per_seed_pct": red,
+                           f"{label}_max_pod_rate_deg_s": float(np.mean(rate)),
+                           f"{label}_expected_pct": expected_reduction(plant, d.controller, sea, fixed.design_frequency)})
+        rows.append(result)
     return rows, traces
+
+
+def pod_rate_orderings(rows: list[dict]) -> dict:
+    """Table 5's claims on the fixed design: reduction rises with pod rate; the slowest pod makes roll worse."""
+    by_rate = sorted(rows, key=lambda r: r["fixed_max_pod_rate_deg_s"])
+    red = [r["fixed_reduction_pct"] for r in by_rate]
+    return dict(rises_with_rate=bool(np.all(np.diff(red) > 0)), slowest_makes_roll_worse=bool(red[0] < 0.0),
+                slowest_rate_deg_s=by_rate[0]["fixed_max_pod_rate_deg_s"])
 
 
 def design_timing(base: StabilizerConfig, repeats: int = 5) -> dict:
@@ -335,7 +417,7 @@ def figure_irregular(result: dict, traces: dict, out: Path, tag: str) -> list[st
         for k in keys:
             tr = traces[k] if k == "none" else traces[k][0]
             sel = (tr.t >= window[0]) & (tr.t <= window[1])
-            label = k if k == "none" else f"{k}: {result['cases'][k]['reduction_pct']:.1f} %"
+            label = k if k == "none" else f"{k}: {result['cases'][k]['reduction_per_seed_pct'][0]:.1f} %"
             ax[0].plot(tr.t[sel], np.degrees(tr.roll[sel]), label=label, lw=0.9)
             ax[1].plot(tr.t[sel], np.degrees(tr.yaw[sel]), label=label, lw=0.9)
         ax[0].set_ylabel("roll [deg]")
@@ -368,7 +450,7 @@ def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: st
     ax[1].plot(ref.t[sel], np.degrees(ref.roll[sel]), color="k", lw=0.8, label="no control")
     for row in rows:
         tr = traces[row["omega_d_rad_s"]]
-        lab = f"w_d {row['omega_d_rad_s']:g} rad/s: {row['reduction_pct']:.1f} %"
+        lab = f"w_d {row['omega_d_rad_s']:g} rad/s: {row['fixed_reduction_per_seed_pct'][0]:.1f} %"
         ax[1].plot(tr.t[sel], np.degrees(tr.roll[sel]), lw=0.8, label=lab)
         ax[2].plot(tr.t[sel], np.degrees(tr.pod_rate[sel]), lw=0.8, label=lab)
     ax[0].set_ylabel("wave elevation [m]")
@@ -378,7 +460,7 @@ def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: st
     for a in ax:
         a.grid(True, alpha=0.3)
     ax[1].legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"Fig. 22: pod turning rate, FW-LQR on pods, 7 kn, {sea}")
+    fig.suptitle(f"Fig. 22: pod turning rate, FW-LQR on pods (gain for omega_d 3 rad/s), 7 kn, {sea}, first seed")
     fig.tight_layout()
     name = f"fig22_pod_rate_{tag}.png"
     fig.savefig(out / name, dpi=110)
@@ -392,36 +474,60 @@ def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: st
 
 
 def _num(value: Optional[float], width: int, digits: int = 2) -> str:
-    return f"{'-':>{width}}" if value is None else f"{value:{width}.{digits}f}"
+    return f"{'-':>{width}}" if value is None or value != value else f"{value:{width}.{digits}f}"
+
+
+def regular_orderings(rows: list[dict]) -> dict:
+    """Table 3's orderings: at 23 kn fin + pod > fin > pod; at 7 kn fin + pod > pod > fin."""
+    red = {(r["speed_kn"], r["actuators"]): r["reduction_pct"] for r in rows}
+    return {"23kn_finpod_fin_pod": bool(red[(23.0, "fin+pod")] > red[(23.0, "fin")] > red[(23.0, "pod")]),
+            "7kn_finpod_pod_fin": bool(red[(7.0, "fin+pod")] > red[(7.0, "pod")] > red[(7.0, "fin")])}
 
 
 def print_report(summary: dict) -> None:
-    """Tables of our numbers beside the paper's."""
+    """Tables of our numbers beside the paper's, then the orderings the paper claims."""
     t = summary["design"]
     print(f"Design: nominal plant {t['nominal_frequency_rad_s']:.2f} rad/s (paper 0.18); search + FW-LQR "
           f"{1e3 * t['design_time_median_s']:.1f} ms median")
     if "regular" in summary:
         print("\nTable 3, regular beam waves 1 m at 0.3 rad/s, LQR: roll amplitude reduction 300-400 s vs no control")
-        print(f"{'speed':>6} {'actuators':>10} {'off deg':>8} {'on deg':>7} {'ours %':>7} {'paper %':>8}")
+        print(f"{'speed':>6} {'actuators':>10} {'off deg':>8} {'on deg':>7} {'ours %':>7} {'expected %':>11} {'paper %':>8}")
         for r in summary["regular"]:
             print(f"{r['speed_kn']:6.0f} {r['actuators']:>10} {r['roll_amplitude_off_deg']:8.2f} {r['roll_amplitude_on_deg']:7.2f} "
-                  f"{r['reduction_pct']:7.1f} {r['paper_pct']:8.1f}")
+                  f"{r['reduction_pct']:7.1f} {r['expected_pct']:11.1f} {r['paper_pct']:8.1f}")
     for res in summary.get("irregular", []):
-        print(f"\nIrregular beam sea {res['sea']} at 23 kn, fin + pod: roll RMS reduction 200-400 s "
+        n = len(res["seeds"])
+        print(f"\nIrregular beam sea {res['sea']} at 23 kn, fin + pod: roll RMS reduction 200-400 s, mean +- sd over {n} seeds "
               f"(no control {res['roll_rms_off_deg']:.2f} deg; wave peak {res['wave_peak_rad_s']:.2f}, roll-spectrum peak "
-              f"{res['roll_spectrum_peak_rad_s']:.2f} rad/s)")
-        print(f"{'case':>14} {'w11 peak':>9} {'gain':>6} {'on deg':>7} {'ours %':>7} {'paper %':>8}")
+              f"{res['roll_spectrum_peak_rad_s']:.2f} rad/s); expected: linear closed loop over the spectrum, no saturation")
+        print(f"{'case':>14} {'w11 peak':>9} {'gain':>6} {'ours %':>14} {'expected %':>11} {'paper %':>8}")
         for name, c in res["cases"].items():
             wp = "-" if c["weight_peak_rad_s"] is None else f"{c['weight_peak_rad_s']:.2f}"
             g = "-" if c["weight_peak_gain"] is None else f"{c['weight_peak_gain']:.1f}"
-            print(f"{name:>14} {wp:>9} {g:>6} {c['roll_rms_on_deg']:7.2f} {c['reduction_pct']:7.1f} {c['paper_pct']:8.1f}")
+            ours = f"{c['reduction_pct']:.1f} +- {c['reduction_sd_pct']:.1f}"
+            print(f"{name:>14} {wp:>9} {g:>6} {ours:>14} {_num(c['expected_pct'], 11, 1)} {c['paper_pct']:8.1f}")
     for res in summary.get("pod_rate", []):
-        print(f"\nTable 5, {res['sea']} at 7 kn, FW-LQR on pods: peak pod rate and roll RMS reduction 200-400 s")
-        print("  (redesigned: gain designed with the pod's own omega_d; fixed: gain designed for omega_d 3 rad/s, pod then slowed)")
-        print(f"{'w_d rad/s':>9} {'rate deg/s':>11} {'ours %':>7} {'fixed: rate':>12} {'fixed %':>8} {'paper rate':>11} {'paper %':>8}")
+        n = len(res["seeds"])
+        print(f"\nTable 5, {res['sea']} at 7 kn, FW-LQR on pods: peak pod rate and roll RMS reduction 200-400 s, mean +- sd over {n} seeds")
+        print("  fixed: gain designed for the catalogue pod (omega_d 3 rad/s), pod then slowed (pole: its slowest closed-loop pole, > 0 unstable);")
+        print("  redesigned: gain designed knowing the pod's omega_d. Paper's rate column printed rad/s, read deg/s (digest).")
+        print(f"{'w_d rad/s':>9} {'rate deg/s':>11} {'fixed %':>14} {'expected':>9} {'pole 1/s':>9} {'redesigned %':>14} "
+              f"{'paper rate':>11} {'paper %':>8}")
         for r in res["rows"]:
-            print(f"{r['omega_d_rad_s']:9.1f} {r['max_pod_rate_deg_s']:11.2f} {r['reduction_pct']:7.1f} "
-                  f"{r['fixed_design_max_pod_rate_deg_s']:12.2f} {r['fixed_design_reduction_pct']:8.1f} {_num(r['paper_max_rate'], 11)} {_num(r['paper_pct'], 8)}")
+            fixed = f"{r['fixed_reduction_pct']:.1f} +- {r['fixed_reduction_sd_pct']:.1f}"
+            redesigned = f"{r['redesigned_reduction_pct']:.1f} +- {r['redesigned_reduction_sd_pct']:.1f}"
+            print(f"{r['omega_d_rad_s']:9.1f} {r['fixed_max_pod_rate_deg_s']:11.2f} {fixed:>14} {_num(r['fixed_expected_pct'], 9, 1)} "
+                  f"{r['fixed_max_real_pole_per_s']:+9.4f} {redesigned:>14} {_num(r['paper_max_rate'], 11)} {_num(r['paper_pct'], 8)}")
+    print("\nOrderings claimed by the paper, in our numbers:")
+    for name, value in summary.get("orderings", {}).items():
+        print(f"  {name}: {value}")
+
+
+def _seas(args: argparse.Namespace) -> list[Sea]:
+    seas = [Sea(args.hs, args.t0, f"SS5 Hs {args.hs:g} m T0 {args.t0:g} s")]
+    if args.alt_t0 > 0:
+        seas.append(Sea(args.hs, args.alt_t0, f"SS5 Hs {args.hs:g} m T0 {args.alt_t0:g} s"))
+    return seas
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -429,40 +535,44 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser = argparse.ArgumentParser(prog="reproduce.py roll", description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", default="default", help="stabilizer config name in config/stabilizer or a path (default: default)")
     parser.add_argument("--out", type=Path, default=Path("logs/reproduce/roll"), help="folder for the PNG figures and summary.json")
-    parser.add_argument("--seed", type=int, default=3, help="seed of the irregular sea's random phases (default 3)")
+    parser.add_argument("--seed", type=int, default=1, help="first seed of the irregular seas' random phases (default 1)")
+    parser.add_argument("--seeds", type=int, default=10, help="number of seas (seeds) each irregular case runs on (default 10)")
     parser.add_argument("--hs", type=float, default=3.25, help="significant wave height of sea state 5 [m] (default 3.25)")
-    parser.add_argument("--t0", type=float, default=9.7, help="modal period of sea state 5 [s] (default 9.7)")
-    parser.add_argument("--long-t0", type=float, default=16.0,
-                        help="also run a sea state 5 with this longer modal period [s], whose roll spectrum peaks at the roll "
-                             "resonance as the paper's does (0 to skip; default 16)")
+    parser.add_argument("--t0", type=float, default=16.0,
+                        help="modal period of sea state 5 [s] (default 16: the sea whose roll spectrum peaks at 0.3 rad/s, as the paper's does)")
+    parser.add_argument("--alt-t0", type=float, default=9.7,
+                        help="also run sea state 5 with this modal period [s] (default 9.7, the most probable one; 0 to skip)")
     parser.add_argument("--low-gain", type=float, default=3.0, help="peak gain of the 'lower weight' case (default 3; the others use the config's)")
     parser.add_argument("--only", choices=("all", "regular", "irregular", "pod-rate"), default="all", help="run only one group of cases")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON instead of tables")
     args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error(f"--seeds must be at least 1, found {args.seeds}")
 
     base = load_stabilizer_config(args.config)
     args.out.mkdir(parents=True, exist_ok=True)
-    seas = [Sea(args.hs, args.t0, f"SS5 Hs {args.hs:g} m T0 {args.t0:g} s")]
-    if args.long_t0 > 0:
-        seas.append(Sea(args.hs, args.long_t0, f"SS5 Hs {args.hs:g} m T0 {args.long_t0:g} s"))
+    seeds = list(range(args.seed, args.seed + args.seeds))
     start = time.perf_counter()
-    summary: dict[str, Any] = {"design": design_timing(base), "figures": []}
+    summary: dict[str, Any] = {"design": design_timing(base), "figures": [], "orderings": {}}
     figs = not args.no_figures
     if args.only in ("all", "regular"):
-        summary["regular"], traces = run_regular(base, args.seed)
+        summary["regular"], traces = run_regular(base)
+        summary["orderings"].update(regular_orderings(summary["regular"]))
         if figs:
             summary["figures"] += figure_regular(traces, args.out, base.switch_on_time)
-    for sea in seas:
+    for sea in tqdm(_seas(args), desc="seas", disable=args.json):
         tag = f"t0_{sea.t0:g}s"
         if args.only in ("all", "irregular"):
-            res, traces = run_irregular(base, sea, args.seed, args.low_gain)
+            res, traces = run_irregular(base, sea, seeds, args.low_gain)
             summary.setdefault("irregular", []).append(res)
+            summary["orderings"].update({f"{k} ({tag})": v for k, v in res["orderings"].items()})
             if figs:
                 summary["figures"] += figure_irregular(res, traces, args.out, tag)
         if args.only in ("all", "pod-rate"):
-            rows, traces = run_pod_rate(base, sea, args.seed)
-            summary.setdefault("pod_rate", []).append(dict(sea=sea.label, rows=rows))
+            rows, traces = run_pod_rate(base, sea, seeds)
+            summary.setdefault("pod_rate", []).append(dict(sea=sea.label, seeds=seeds, rows=rows))
+            summary["orderings"][f"table5 ({tag})"] = pod_rate_orderings(rows)
             if figs:
                 summary["figures"] += figure_pod_rate(rows, traces, args.out, tag, sea.label)
     summary["wall_time_s"] = time.perf_counter() - start

@@ -1,0 +1,140 @@
+"""Frequency-domain closed loop of the stabilized cruise ship (roll_stabilizer.analysis) and the
+orderings of paper 2 that follow from it without a seed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from roll_stabilizer import reproduce as rp
+from roll_stabilizer.analysis import closed_loop_poles, closed_loop_rao, controller_response, spectral_rms
+from roll_stabilizer.config import DesignMethod, load_stabilizer_config
+from ship_sim.cruise.model import linear_model, rao
+from ship_sim.cruise.waves import WavesConfig, ittc_spectrum
+
+BASE = load_stabilizer_config("default")
+BEAM = math.pi / 2
+
+
+@pytest.fixture(scope="module")
+def ship23():
+    return rp.build_ship(23.0, None, 0)
+
+
+def _fwlqr(actuators=("fin", "pod"), peak=0.39, gain=10.0):
+    return rp._fw(rp._config(BASE, actuators=actuators), peak, gain)
+
+
+def test_controller_response_equals_the_controller_as_a_state_space_system(ship23):
+    # independent algebra: xi' = (A_xi - B_u K_xi) xi + (B_x - B_u K_x) x, u = -K_xi xi - K_x x
+    c = rp._design(_fwlqr(), ship23).controller
+    assert c.n_states > 0
+    w = np.array([0.05, 0.3, 0.39, 1.7])
+    a = c.A_xi - c.B_xi_u @ c.K_xi
+    b = c.B_xi_x - c.B_xi_u @ c.K_x
+    direct = np.array([c.K_x + c.K_xi @ np.linalg.solve(1j * wi * np.eye(c.n_states) - a, b) for wi in w])
+    np.testing.assert_allclose(controller_response(c, w), direct, rtol=1e-10, atol=1e-12)
+
+
+def test_controller_response_of_a_plain_lqr_is_its_gain(ship23):
+    c = rp._design(rp._config(BASE, method=DesignMethod.LQR.value, actuators=("fin", "pod")), ship23).controller
+    assert c.n_states == 0
+    np.testing.assert_array_equal(controller_response(c, np.array([0.2, 0.9])), np.broadcast_to(c.K_x, (2, 2, 8)))
+
+
+def test_open_loop_is_the_plant_rao(ship23):
+    w = np.linspace(0.2, 1.5, 7)
+    np.testing.assert_array_equal(closed_loop_rao(ship23.model, None, w, BEAM), rao(ship23.model, w, BEAM))
+
+
+def test_closed_loop_rao_matches_the_time_domain_plant_in_small_regular_waves():
+    # 0.1 m at 0.3 rad/s keeps fins and pods far inside their limits: the loop is linear
+    waves = WavesConfig(kind="regular", amplitude=0.1, frequency=0.3, direction=BEAM)
+    ship = rp.build_ship(23.0, waves, 0)
+    d = rp._design(_fwlqr(), ship)
+    tr = rp.simulate(ship, d.controller, switch_on=0.0, t_end=600.0)
+    assert np.max(np.abs(tr.fin)) < math.radians(19.0) and np.max(np.abs(tr.pod)) < math.radians(4.5)
+    td = rp.amplitude(tr, (400.0, 600.0)) / waves.amplitude
+    fd = abs(closed_loop_rao(ship.model, d.controller, np.array([0.3]), BEAM)[0, 1])
+    off = abs(rao(ship.model, np.array([0.3]), BEAM)[0, 1])
+    assert fd < 0.2 * off  # the stabilizer does something, so the comparison is not 0 = 0
+    assert td == pytest.approx(fd, rel=0.03)
+
+
+def test_spectral_rms_of_a_unit_response_is_the_sea_height():
+    w = np.linspace(0.05, 6.0, 20000)
+    s = ittc_spectrum(3.25, 16.0)(w)
+    assert spectral_rms(np.ones_like(w), s, w) == pytest.approx(3.25 / 4.0, rel=2e-3)  # Hs = 4 sigma
+
+
+def test_closed_loop_poles_of_an_lqr_are_eig_a_minus_bk(ship23):
+    d = rp._design(rp._config(BASE, method=DesignMethod.LQR.value, actuators=("fin", "pod")), ship23)
+    lm = linear_model(ship23.model, d.design_frequency)
+    got = np.sort_complex(closed_loop_poles(lm.A, lm.B, d.controller))
+    np.testing.assert_allclose(got, np.sort_complex(np.linalg.eigvals(lm.A - lm.B @ d.controller.K_x)), rtol=1e-9)
+    assert np.all(got.real < 0)
+
+
+def test_a_gain_for_the_catalogue_pod_is_destabilised_by_a_slow_pod():
+    """Table 5's mechanism: the fixed gain (omega_d 3 rad/s) on a pod slowed to 0.2 rad/s is unstable."""
+    cfg = _fwlqr(actuators=("pod",))
+    fixed = rp._design(cfg, rp.build_ship(7.0, None, 0))
+
+    def slowest(omega_d):
+        lm = linear_model(rp.build_ship(7.0, None, 0, pod_natural_frequency=omega_d).model, fixed.design_frequency)
+        return np.max(closed_loop_poles(lm.A, lm.B, fixed.controller).real)
+
+    assert slowest(3.0) < 0.0 and slowest(0.8) < 0.0
+    assert slowest(0.2) > 0.0
+    # redesigning for the slow pod restores stability (an LQR that knows its actuator)
+    slow = rp.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
+    d = rp._design(cfg, slow)
+    lm = linear_model(slow.model, d.design_frequency)
+    assert np.max(closed_loop_poles(lm.A, lm.B, d.controller).real) < 0.0
+
+
+def test_expected_orderings_of_the_irregular_sea(ship23):
+    """Seed-free: in SS5 with T0 16 s, FW-LQR (wave-peak weight) beats LQR and the other three weightings."""
+    sea = rp.Sea(3.25, 16.0, "ss5")
+    roll_peak = rp.roll_spectrum_peak(ship23, sea.hs, sea.t0)
+    assert roll_peak == pytest.approx(0.3, abs=0.02)  # the paper's regular-wave frequency is its roll-spectrum peak
+    cases = {"lqr": rp._config(BASE, method=DesignMethod.LQR.value, actuators=("fin", "pod")),
+             "nominal": _fwlqr(peak=None), "roll_peak": _fwlqr(peak=roll_peak), "wave_peak": _fwlqr(peak=sea.peak),
+             "wave_peak_low": _fwlqr(peak=sea.peak, gain=3.0)}
+    expected = {}
+    for name, cfg in cases.items():
+        d = rp._design(cfg, ship23)
+        expected[name] = rp.expected_reduction(ship23, d.controller, sea, d.design_frequency)
+    assert expected["wave_peak"] == max(expected.values())
+    assert expected["wave_peak"] > expected["lqr"] + 5.0
+    assert 60.0 < expected["lqr"] < expected["wave_peak"] < 95.0
+
+
+def test_expected_reduction_is_nan_for_an_unstable_loop():
+    fixed = rp._design(_fwlqr(actuators=("pod",)), rp.build_ship(7.0, None, 0))
+    slow = rp.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
+    assert math.isnan(rp.expected_reduction(slow, fixed.controller, rp.Sea(3.25, 16.0, "ss5"), fixed.design_frequency))
+
+
+def test_ordering_checks_can_fail():
+    rows = [dict(speed_kn=s, actuators=a, reduction_pct=v) for s, a, v in
+            [(23.0, "fin", 90.0), (23.0, "pod", 89.0), (23.0, "fin+pod", 94.0), (7.0, "fin", 20.0), (7.0, "pod", 17.0), (7.0, "fin+pod", 31.0)]]
+    assert rp.regular_orderings(rows) == {"23kn_finpod_fin_pod": True, "7kn_finpod_pod_fin": False}
+    pods = [dict(fixed_max_pod_rate_deg_s=r, fixed_reduction_pct=v) for r, v in [(12.0, 30.0), (3.0, 25.0), (0.7, 2.0)]]
+    assert rp.pod_rate_orderings(pods) == dict(rises_with_rate=True, slowest_makes_roll_worse=False, slowest_rate_deg_s=0.7)
+    pods[1] = dict(fixed_max_pod_rate_deg_s=3.0, fixed_reduction_pct=35.0)
+    pods[2] = dict(fixed_max_pod_rate_deg_s=0.7, fixed_reduction_pct=-5.0)
+    assert rp.pod_rate_orderings(pods) == dict(rises_with_rate=False, slowest_makes_roll_worse=True, slowest_rate_deg_s=0.7)
+
+
+def test_seeds_must_be_positive():
+    with pytest.raises(SystemExit):
+        rp.main(["--seeds", "0", "--no-figures"])
+
+
+def test_sea_waves_are_beam_ittc():
+    w = rp.Sea(3.25, 16.0, "x").waves()
+    assert str(getattr(w.kind, "value", w.kind)) == "irregular"
+    assert (w.significant_height, w.modal_period, w.direction) == (3.25, 16.0, pytest.approx(BEAM))
