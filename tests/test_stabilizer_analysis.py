@@ -138,3 +138,31 @@ def test_sea_waves_are_beam_ittc():
     w = rp.Sea(3.25, 16.0, "x").waves()
     assert str(getattr(w.kind, "value", w.kind)) == "irregular"
     assert (w.significant_height, w.modal_period, w.direction) == (3.25, 16.0, pytest.approx(BEAM))
+
+
+def _hold(ship, u, steps=8000):
+    x = ship.initial_state()
+    for k in range(steps):
+        x = ship.step(0.1 * k, x, np.asarray(u, dtype=float))
+    return x
+
+
+def test_steady_turn_matches_the_time_domain_plant():
+    from roll_stabilizer.analysis import steady_turn
+    from ship_sim.cruise.vessel import build_cruise_ship
+
+    ship = rp.build_ship(23.0, None, 0)
+    turn = steady_turn(linear_model(ship.model, 0.1).A, math.radians(20.0 / 60.0))
+    assert turn["heel"] < 0.0 < turn["pod"]  # a starboard turn heels the ship outward, to port
+    # the nonlinear plant held on that pod angle settles to the same turn and heel
+    x = _hold(ship, [0.0, turn["pod"]])
+    assert math.degrees(x[2]) * 60.0 == pytest.approx(20.0, rel=0.01)
+    assert x[3] == pytest.approx(turn["heel"], rel=0.01)
+    # with fins free to go to 40 deg, fin_to_hold and pod_upright turn the ship upright at the same rate
+    data, where = rp._vessel_data(None)
+    data["fins"] = {**data["fins"], "angle_limit_deg": 40.0}
+    wide = build_cruise_ship(data, where, 0, None, speed_kn=23.0)
+    assert turn["fin_to_hold"] > math.radians(20.0)  # more than the paper's fins can give
+    x = _hold(wide, [turn["fin_to_hold"], turn["pod_upright"]])
+    assert math.degrees(x[2]) * 60.0 == pytest.approx(20.0, rel=0.02)
+    assert abs(x[3]) < 0.05 * abs(turn["heel"])

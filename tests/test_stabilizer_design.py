@@ -388,7 +388,7 @@ def test_default_config_loads_and_designs():
     assert cfg.switch_on_time == 200.0 and cfg.fwlqr.rho == 0.1
     np.testing.assert_allclose(np.degrees(cfg.limits), [20.0, 5.0])
     d = design_stabilizer(cfg, synthetic_plant, 0.1)
-    assert d.w11 is not None and d.w11.magnitude(np.array([0.65]))[0] == pytest.approx(10.0)
+    assert d.w11 is not None and d.w11.magnitude(np.array([0.39]))[0] == pytest.approx(10.0)
 
 
 @pytest.mark.parametrize(

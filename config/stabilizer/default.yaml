@@ -13,7 +13,7 @@ lqr:                          # used when method: lqr (paper's regular-wave runs
 fwlqr:                        # W1 = diag(w11, 1), W2 = rho (eqs. 30-32)
   rho: 0.1
   roll_weight:                # w11 peaks at peak_frequency_rad_s (null: the design frequency)
-    peak_frequency_rad_s: 0.65  # wave-spectrum peak of sea state 5 (Tp ~ 9.7 s): the paper's best case
+    peak_frequency_rad_s: 0.39  # wave-spectrum peak of sea state 5 with T0 16 s (the sea whose roll spectrum peaks at 0.3 rad/s, as the paper's): its best case
     peak_gain: 10.0
     floor_gain: 1.0
     damping: 0.3

@@ -137,3 +137,29 @@ def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController)
     closed[n:, :n] = controller.B_xi_x - controller.B_xi_u @ controller.K_x
     closed[n:, n:] = controller.A_xi - controller.B_xi_u @ controller.K_xi
     return np.linalg.eigvals(closed)
+
+
+def steady_turn(A: np.ndarray, rate: float) -> dict[str, float]:
+    """Steady turn of the constant-coefficient model (eqs. 17-19) at yaw rate ``rate`` [rad/s], steered by the pods.
+
+    Sets the accelerations ``v' = p' = r' = 0`` with ``p = 0`` and solves the three force balances
+    twice: with the fins at zero (unknowns v, phi, delta: the heel the turn causes) and with zero
+    heel (unknowns v, alpha, delta: the fin angle that would hold the ship upright).
+
+    Parameters
+    ----------
+    A : ndarray, shape (8, 8)
+        State matrix of :func:`ship_sim.cruise.model.linear_model` (take a low frequency: a turn is slow).
+    rate : float
+        Yaw rate [rad/s], + to starboard.
+
+    Returns
+    -------
+    dict
+        ``heel`` [rad] and ``pod`` [rad] with the fins at zero; ``fin_to_hold`` [rad] and
+        ``pod_upright`` [rad] with zero heel.
+    """
+    rhs = -A[0:3, R] * rate
+    _, heel, pod = np.linalg.solve(A[0:3][:, [V, PHI, DELTA]], rhs)
+    _, fin, pod_upright = np.linalg.solve(A[0:3][:, [V, ALPHA, DELTA]], rhs)
+    return {"heel": float(heel), "pod": float(pod), "fin_to_hold": float(fin), "pod_upright": float(pod_upright)}

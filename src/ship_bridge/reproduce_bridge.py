@@ -15,6 +15,12 @@ Roll RMS reduction of the stabilizer alone (course held) is ``1 - rms_B / rms_A`
 change it is ``1 - rms_D / rms_C``, both over the whole run and over the turn window
 ``[t0, t0 + 150 s]`` (the same window in all four runs). The course change of D is checked against
 paper 1's constraints.
+
+A turn heels the ship (about 2 deg at 20 deg/min, 23 kn): the roll splits into a quasi-static heel
+(roll low-passed below ``HEEL_CUTOFF``, well under the 0.29 rad/s roll resonance) and the
+wave-frequency roll around it. Reductions are reported for the total roll and for the wave part.
+One 400 s run holds about 18 roll periods, so reductions swing by several points with the sea's
+random phases: ``--seeds N`` repeats the four runs on N seas and reports mean and spread.
 """
 
 from __future__ import annotations
@@ -41,12 +47,28 @@ CASES = {
 
 
 TURN_WINDOW = 150.0  # s after the course change
+HEEL_CUTOFF = 0.12  # rad/s: roll below it is the quasi-static heel (roll resonance 0.29 rad/s, wave peak 0.39 rad/s)
 
 
-def roll_rms(log: str, window: tuple[float, float] | None = None) -> float:
-    """Roll RMS [deg] from a log's /ship/state, over ``window`` [s] of sim time if given."""
+def split_heel(t: "np.ndarray", roll: "np.ndarray", cutoff: float = HEEL_CUTOFF) -> tuple["np.ndarray", "np.ndarray"]:
+    """Quasi-static heel and wave-frequency roll, ``roll = heel + wave`` [rad].
+
+    Zero-phase fourth-order Butterworth low-pass (``scipy.signal.filtfilt``) at ``cutoff`` [rad/s]
+    on uniformly sampled ``t`` [s].
+    """
     import math
 
+    import numpy as np
+    from scipy.signal import butter, filtfilt
+
+    dt = float(np.median(np.diff(t)))
+    b, a = butter(4, cutoff / (math.pi / dt))  # normalised to the Nyquist frequency pi/dt
+    heel = filtfilt(b, a, roll)
+    return heel, roll - heel
+
+
+def read_roll(log: str) -> tuple["np.ndarray", "np.ndarray"]:
+    """Sim time [s] and roll [rad] of a log's /ship/state."""
     import numpy as np
 
     from ship_bridge.bag import read_messages
@@ -55,6 +77,15 @@ def roll_rms(log: str, window: tuple[float, float] | None = None) -> float:
 
     rows = [(ns * 1e-9, j["roll"][0]) for ns, j in (read_joint_state(m) for _, _, m in read_messages(log, [T.STATE.name]))]
     t, roll = np.array(rows).T
+    return t, roll
+
+
+def roll_rms(t: "np.ndarray", roll: "np.ndarray", window: tuple[float, float] | None = None) -> float:
+    """Roll RMS [deg] over ``window`` [s] of sim time if given."""
+    import math
+
+    import numpy as np
+
     if window is not None:
         roll = roll[(t >= window[0]) & (t < window[1])]
     return math.degrees(float(np.sqrt(np.mean(roll**2))))
@@ -85,53 +116,96 @@ def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name
     return json.loads(out.read_text())
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
-    parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
-    parser.add_argument("--seed", type=int, help="override the scenario's seed")
-    parser.add_argument("--json", action="store_true", help="print the results as JSON")
-    args = parser.parse_args(argv)
-    base = yaml.safe_load(resolve(args.scenario, "scenarios").read_text())
-    if args.seed is not None:
-        base["seed"] = args.seed
+def run_seed(base: dict, seed: int, workdir: Path) -> dict:
+    """The four cases on one sea; reductions (total and wave part, whole run and turn window) and the course change."""
+    base = dict(base, seed=seed)
     t0 = next(sp["time_s"] for sp in base["setpoints"] if sp["course_deg"] != base["setpoints"][0]["course_deg"])
     window = (t0, t0 + TURN_WINDOW)
-    with tempfile.TemporaryDirectory(prefix="bridge-") as tmp:
-        results = {k: run_case(base, ctrl, turn, Path(tmp), k) for k, (_, ctrl, turn) in CASES.items()}
-        rms = {k: r["roll"]["rms_deg"] for k, r in results.items()}
-        rms_window = {k: roll_rms(r["log"], window) for k, r in results.items()}
-    held = 100 * (1 - rms["B"] / rms["A"])
-    turning = 100 * (1 - rms["D"] / rms["C"])
-    held_w = 100 * (1 - rms_window["B"] / rms_window["A"])
-    turning_w = 100 * (1 - rms_window["D"] / rms_window["C"])
+    results = {k: run_case(base, ctrl, turn, workdir, f"{k}{seed}") for k, (_, ctrl, turn) in CASES.items()}
+    rolls = {k: read_roll(r["log"]) for k, r in results.items()}
+    waves = {k: (t, split_heel(t, roll)[1]) for k, (t, roll) in rolls.items()}
+
+    def reductions(series: dict, w=None) -> tuple[float, float]:
+        rms = {k: roll_rms(t, x, w) for k, (t, x) in series.items()}
+        return 100 * (1 - rms["B"] / rms["A"]), 100 * (1 - rms["D"] / rms["C"])
+
     change = next(c for c in results["D"]["course_changes"] if abs(c["change_deg"]) > 1e-6)
-    ok = {"overshoot": change["overshoot_deg"] <= 0.5, "rise": change["rise_time_s"] <= 100.0, "settling": change["settling_time_s"] <= 240.0}
-    report = {
-        "seed": base["seed"],
-        "roll_rms_deg": rms,
-        "roll_rms_turn_window_deg": rms_window,
-        "turn_window_s": list(window),
-        "reduction_course_held_pct": held,
-        "reduction_course_change_pct": turning,
-        "difference_points": turning - held,
-        "reduction_course_held_turn_window_pct": held_w,
-        "reduction_course_change_turn_window_pct": turning_w,
-        "difference_turn_window_points": turning_w - held_w,
-        "course_change_with_stabilizer": change,
-        "course_change_autopilot_only": next(c for c in results["C"]["course_changes"] if abs(c["change_deg"]) > 1e-6),
-        "constraints_met": ok,
-        "real_time_factor": {k: r["plant"]["real_time_factor"] for k, r in results.items()},
-    }
+    out = {"seed": seed, "turn_window_s": list(window), "course_change_with_stabilizer": change,
+           "course_change_autopilot_only": next(c for c in results["C"]["course_changes"] if abs(c["change_deg"]) > 1e-6),
+           "roll_rms_deg": {k: roll_rms(t, x) for k, (t, x) in rolls.items()},
+           "real_time_factor": {k: r["plant"]["real_time_factor"] for k, r in results.items()},
+           "constraints_met": {"overshoot": change["overshoot_deg"] <= 0.5, "rise": change["rise_time_s"] <= 100.0,
+                               "settling": change["settling_time_s"] <= 240.0}}
+    for name, series in (("total", rolls), ("wave", waves)):
+        for wname, w in (("run", None), ("turn_window", window)):
+            held, turning = reductions(series, w)
+            out[f"{name}_{wname}"] = {"held_pct": held, "turning_pct": turning, "difference_points": turning - held}
+    return out
+
+
+def turn_budget(base: dict) -> dict:
+    """Heel of the autopilot's steady turn and the fin angle that would hold it (``roll_stabilizer.analysis.steady_turn``).
+
+    At the autopilot's rate-of-turn limit, on the vessel's constant-coefficient model at 0.1 rad/s
+    (the lowest frequency of the database grid: a turn is slow). Angles in deg, the rate in deg/min.
+    """
+    import math
+
+    from roll_stabilizer.analysis import steady_turn
+    from roll_stabilizer.config import load_stabilizer_config
+    from ship_autopilot.reference import DEG_PER_MIN
+    from ship_autopilot.supervision import AutopilotConfig
+    from ship_bridge.config import load_file
+    from ship_sim.cruise.model import linear_model
+    from ship_sim.vessel import VesselContext, load_vessel
+
+    vessel = load_vessel(base["vessel"], VesselContext(speed_kn=base.get("speed_kn")))
+    rate = load_file(AutopilotConfig, resolve(base.get("autopilot", "default"), "autopilot")).turn_rate.max_rate
+    turn = steady_turn(linear_model(vessel.model, 0.1).A, rate)
+    return {"rate_deg_min": rate / DEG_PER_MIN, "heel_deg": math.degrees(turn["heel"]), "fin_to_hold_deg": math.degrees(turn["fin_to_hold"]),
+            "fin_limit_deg": math.degrees(load_stabilizer_config(base.get("stabilizer", "default")).fin_limit)}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    import numpy as np
+
+    parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
+    parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
+    parser.add_argument("--seed", type=int, help="first seed (default: the scenario's)")
+    parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the four cases on (default 1; about 1.5 min each)")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error(f"--seeds must be at least 1, found {args.seeds}")
+    base = yaml.safe_load(resolve(args.scenario, "scenarios").read_text())
+    first = base["seed"] if args.seed is None else args.seed
+    with tempfile.TemporaryDirectory(prefix="bridge-") as tmp:
+        per_seed = [run_seed(base, seed, Path(tmp)) for seed in range(first, first + args.seeds)]
+    def mean_sd(values: list[float]) -> tuple[float, float]:
+        return float(np.mean(values)), float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+
+    keys = [f"{n}_{w}" for n in ("total", "wave") for w in ("run", "turn_window")]
+    summary = {k: {f: mean_sd([r[k][f] for r in per_seed]) for f in ("held_pct", "turning_pct", "difference_points")} for k in keys}
+    report = {"scenario": args.scenario, "seeds": [r["seed"] for r in per_seed], "mean_sd": summary, "per_seed": per_seed,
+              "constraints_met_all_seeds": all(all(r["constraints_met"].values()) for r in per_seed), "steady_turn": turn_budget(base)}
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    for k, (label, _, _) in CASES.items():
-        print(f"{k}  {label:45s} roll RMS {rms[k]:.3f} deg")
-    print(f"roll RMS reduction by the stabilizer, whole run: course held {held:.1f} %, with the course change {turning:.1f} % "
-          f"(difference {turning - held:+.1f} points; aim: within 5)")
-    print(f"  over the turn window {window[0]:.0f}-{window[1]:.0f} s: course held {held_w:.1f} %, turning {turning_w:.1f} % "
-          f"(difference {turning_w - held_w:+.1f} points)")
-    c = change
-    print(f"course change with both running: overshoot {c['overshoot_deg']:.2f} deg, rise {c['rise_time_s']:.1f} s, "
-          f"settling {c['settling_time_s']:.1f} s  (limits: 0 deg within 0.5 deg of wave-induced yaw, 100 s, 240 s) -> {ok}")
+    for r in per_seed:
+        c = r["course_change_with_stabilizer"]
+        print(f"seed {r['seed']}: roll RMS " + ", ".join(f"{k} {v:.3f}" for k, v in r["roll_rms_deg"].items()) + " deg; "
+              f"reduction held {r['total_run']['held_pct']:.1f} %, turning {r['total_run']['turning_pct']:.1f} % "
+              f"({r['total_run']['difference_points']:+.1f}); wave part {r['wave_run']['difference_points']:+.1f}; "
+              f"course change: overshoot {c['overshoot_deg']:.2f} deg, rise {c['rise_time_s']:.1f} s, settling {c['settling_time_s']:.1f} s")
+    print(f"\nroll RMS reduction by the stabilizer (A/B: course held, C/D: 30 deg course change), mean +- sd over {len(per_seed)} seed(s):")
+    labels = {"total_run": "total roll, whole run", "total_turn_window": "total roll, turn window",
+              "wave_run": "wave-frequency roll, whole run", "wave_turn_window": "wave-frequency roll, turn window"}
+    for k, label in labels.items():
+        m = summary[k]
+        print(f"  {label:34s} held {m['held_pct'][0]:5.1f} +- {m['held_pct'][1]:4.1f} %, turning {m['turning_pct'][0]:5.1f} +- "
+              f"{m['turning_pct'][1]:4.1f} %, difference {m['difference_points'][0]:+5.1f} +- {m['difference_points'][1]:4.1f} points (aim: within 5)")
+    print(f"autopilot constraints (overshoot 0.5 deg, rise 100 s, settling 240 s) met on every seed: {report['constraints_met_all_seeds']}")
+    b = report["steady_turn"]
+    print(f"steady turn at {b['rate_deg_min']:g} deg/min: heel {b['heel_deg']:+.2f} deg; holding it upright takes {b['fin_to_hold_deg']:.1f} deg "
+          f"of fin (limit {b['fin_limit_deg']:g} deg)")
     return 0
