@@ -271,12 +271,13 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
                                   reduction_pct=mean, reduction_sd_pct=sd, reduction_per_seed_pct=per_seed[name],
                                   expected_pct=expected_reduction(design_ship, d.controller, sea, d.design_frequency), paper_pct=paper, design_time_s=d.design_time)
     c = out["cases"]
-    wins = lambda a, b: int(sum(x > y for x, y in zip(per_seed[a], per_seed[b])))  # noqa: E731
     others = ("nominal", "roll_peak", "wave_peak_low")
+    best = [all(per_seed["wave_peak"][i] > per_seed[o][i] for o in others) for i in range(len(seeds))]
     out["orderings"] = {
-        "fwlqr_beats_lqr": dict(seeds_won=wins("wave_peak", "lqr"), of=len(seeds), expected=c["wave_peak"]["expected_pct"] > c["lqr"]["expected_pct"]),
-        "wave_peak_best_of_four": dict(seeds_won=int(sum(all(per_seed["wave_peak"][i] > per_seed[o][i] for o in others) for i in range(len(seeds)))),
-                                       of=len(seeds), expected=all(c["wave_peak"]["expected_pct"] > c[o]["expected_pct"] for o in others)),
+        "fwlqr_beats_lqr": dict(seeds_won=sum(a > b for a, b in zip(per_seed["wave_peak"], per_seed["lqr"])), of=len(seeds),
+                                expected=c["wave_peak"]["expected_pct"] > c["lqr"]["expected_pct"]),
+        "wave_peak_best_of_four": dict(seeds_won=sum(best), of=len(seeds),
+                                       expected=all(c["wave_peak"]["expected_pct"] > c[o]["expected_pct"] for o in others)),
     }
     out["fwlqr_vs_lqr"] = dict(lqr_pct=c["lqr"]["reduction_pct"], fwlqr_pct=c["wave_peak"]["reduction_pct"],
                                paper_lqr_pct=PAPER_IRREGULAR["lqr"], paper_fwlqr_pct=PAPER_IRREGULAR["fwlqr"])
@@ -460,7 +461,7 @@ def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: st
     for a in ax:
         a.grid(True, alpha=0.3)
     ax[1].legend(loc="upper left", fontsize=8)
-    fig.suptitle(f"Fig. 22: pod turning rate, FW-LQR on pods (gain for omega_d 3 rad/s), 7 kn, {sea}, first seed")
+    fig.suptitle(f"Fig. 22: pod turning rate, FW-LQR on pods (gain for omega_d 3 rad/s), 7 kn, {sea}, first seed", fontsize=10)
     fig.tight_layout()
     name = f"fig22_pod_rate_{tag}.png"
     fig.savefig(out / name, dpi=110)
