@@ -17,6 +17,13 @@ the pods' 35 deg. Two choices keep the two controllers from fighting:
 The autopilot helps from its side: on the cruise ship it turns at a limited rate of turn
 (``config/autopilot/cruise.yaml``), so a course change does not throw the pods hard over and
 ring the roll resonance.
+
+What sharing cannot fix is the heel of the turn itself: a steady 20 deg/min turn at 23 kn heels
+the ship 0.87 deg, and only the fins can hold it (in a steady turn the pod angle is fixed by the
+rate of turn), which would take 33 deg of fin against their 20 deg limit
+(:func:`roll_stabilizer.analysis.steady_turn`). During a turn the fins therefore sit on their
+limit and the stabilizer removes the wave-frequency roll about as well as on a straight course,
+but only part of the heel (measured: ``scripts/reproduce.py bridge``, README).
 """
 
 from __future__ import annotations
