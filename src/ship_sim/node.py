@@ -33,6 +33,7 @@ import numpy as np
 from ship_bridge import rosenv
 from ship_bridge.alarms import AlarmName, AlarmPanel, Level, Throttle
 from ship_bridge.config import ConfigError
+from ship_bridge.course_keeper import CourseKeeper, same_angle
 from ship_bridge.scenario import Scenario, SetpointEvent, load_scenario
 from ship_msgs import topics as T
 from ship_sim.vessel import Vessel, VesselContext, load_vessel
@@ -40,13 +41,8 @@ from ship_sim.vessel import Vessel, VesselContext, load_vessel
 NS = 1_000_000_000
 COMMAND_MAX_AGE = 10.0  # s of sim time a live command may be old (publish manual ones with a current stamp)
 COMMAND_MAX_LEAD = 1.0  # s of sim time a command's stamp may be ahead (no controller answers the future)
-REANNOUNCE_NS = 2 * NS  # sim ns the autopilot may announce another course before the plant re-sends the one in force
-SILENT_REANNOUNCE_NS = NS // 2  # sim ns between re-sends of the course in force while the autopilot is silent
+SILENT_NS = NS // 2  # sim ns without an autopilot command after which it counts as silent
 HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle: once per sim second
-
-
-def _same_angle(a: Optional[float], b: float) -> bool:
-    return a is not None and abs((a - b + math.pi) % (2 * math.pi) - math.pi) < 1e-9
 
 
 @dataclass(frozen=True)
@@ -145,13 +141,10 @@ class PlantNode:
         self.stats = PlantStats(timeouts={c: 0 for c in run.controllers})
         self._log_throttle = Throttle()
         self.panel = AlarmPanel("plant")
-        self.acked: Optional[float] = None  # the course the autopilot last announced [rad]
         self.lost: set[str] = set()  # controllers the lockstep no longer waits for
         self.missed = {c: 0 for c in run.controllers}
         self.last_command_ns = {role: 0 for role in T.COMMAND_TOPICS}
-        self.course_in_force: Optional[float] = None  # last valid setpoint seen on the bridge's topic [rad]
-        self._differs_since: Optional[int] = None
-        self._last_reannounce = -REANNOUNCE_NS
+        self.console = CourseKeeper(silent_period=SILENT_NS)  # the course in force, re-sent to an autopilot that lost it
 
         pub = lambda topic: self.node.create_publisher(topic.msg_class, topic.name, topic.qos.to_rclpy())  # noqa: E731
         self.pub_clock = pub(T.CLOCK)
@@ -249,7 +242,7 @@ class PlantNode:
             self._order(event.course)
         if due and self.run.lockstep and T.AUTOPILOT in self.run.controllers and T.AUTOPILOT not in self.lost:
             course = due[-1].course % (2 * math.pi)
-            if not _same_angle(self.acked, course):  # the autopilot announces a course only when it changes
+            if not same_angle(self.console.acked, course):  # the autopilot announces a course only when it changes
                 self.awaiting_ack = course
                 self.deadline = time.monotonic() + self.run.answer_timeout
                 return
@@ -257,19 +250,19 @@ class PlantNode:
 
     def _order(self, course: float) -> None:
         """The simulated officer orders a course: it is in force from now (not when our own message comes back)."""
-        self.course_in_force = course % (2 * math.pi)
+        self.console.order(course)
         self.pub_setpoint.publish(self.conv.course_setpoint(math.degrees(course)))
 
     def _on_setpoint(self, msg) -> None:
         """Track the course in force; invalid values are the autopilot's to reject and alarm."""
         try:
-            self.course_in_force = self.conv.read_course_setpoint(msg)
+            self.console.order(self.conv.read_course_setpoint(msg))
         except self.conv.InvalidMessage:
             pass
 
     def _on_set_course(self, msg) -> None:
-        self.acked = self.conv.read_degrees(msg) % (2 * math.pi)
-        if self.awaiting_ack is not None and _same_angle(self.acked, self.awaiting_ack):
+        self.console.announce(self.conv.read_degrees(msg))
+        if self.awaiting_ack is not None and same_angle(self.console.acked, self.awaiting_ack):
             self.awaiting_ack = None
             self._publish_state()
 
@@ -280,25 +273,14 @@ class PlantNode:
                 self.contrib[role] = {}
                 self.panel.raise_(AlarmName.COMMAND_TIMEOUT, f"no command from {role} for {self.run.command_hold:g} s: its actuators to neutral",
                                   Level.ERROR, controller=role)
-        # The console keeps the course in force (the last valid setpoint on the bridge's topic, from
-        # the scenario or a user), like a real bridge, and sends it again
-        # - every SILENT_REANNOUNCE_NS while the autopilot is silent, so a restarted one hears it
-        #   before it would engage on its own heading, and
-        # - when the autopilot has announced another course for REANNOUNCE_NS (it missed a setpoint).
-        if self.course_in_force is None and self.acked is not None:
-            self.course_in_force = self.acked  # no course ordered yet: the one the autopilot engaged on
-        if self.course_in_force is None or (self.run.lockstep and self.awaiting_ack is not None):
+        # The console keeps the course in force and sends it again to an autopilot that lost it
+        # (ship_bridge.course_keeper); in lockstep not while a new course awaits its acknowledgement.
+        if self.run.lockstep and self.awaiting_ack is not None:
             return
-        if _same_angle(self.acked, self.course_in_force):
-            self._differs_since = None
-        elif self._differs_since is None:
-            self._differs_since = self.t_ns
-        silent = T.AUTOPILOT in self.run.controllers and self.t_ns - self.last_command_ns[T.AUTOPILOT] > SILENT_REANNOUNCE_NS
-        differs = self._differs_since is not None and self.t_ns - self._differs_since >= REANNOUNCE_NS
-        interval = SILENT_REANNOUNCE_NS if silent else REANNOUNCE_NS
-        if (silent or differs) and self.t_ns - self._last_reannounce >= interval:
-            self.pub_setpoint.publish(self.conv.course_setpoint(math.degrees(self.course_in_force)))
-            self._last_reannounce = self.t_ns
+        silent = T.AUTOPILOT in self.run.controllers and self.t_ns - self.last_command_ns[T.AUTOPILOT] > SILENT_NS
+        course = self.console.resend(self.t_ns, silent)
+        if course is not None:
+            self.pub_setpoint.publish(self.conv.course_setpoint(math.degrees(course)))
 
     def _publish_state(self) -> None:
         position, velocity = self.vessel.joint_state(self.t, self.x)

@@ -1,0 +1,70 @@
+"""The console's course in force (ship_bridge.course_keeper), ROS-free."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ship_bridge.course_keeper import NS, CourseKeeper, same_angle
+
+D = math.radians
+
+
+def _run(keeper: CourseKeeper, start_s: float, end_s: float, silent: bool = False, step_s: float = 0.1) -> list[tuple[float, float]]:
+    """Re-sends between two sim times as (t [s], course [deg])."""
+    out = []
+    for k in range(int(round(start_s / step_s)), int(round(end_s / step_s))):
+        course = keeper.resend(int(round(k * step_s * NS)), silent)
+        if course is not None:
+            out.append((round(k * step_s, 6), round(math.degrees(course), 6)))
+    return out
+
+
+def test_nothing_is_sent_while_the_autopilot_steers_the_ordered_course():
+    keeper = CourseKeeper()
+    keeper.order(D(30.0))
+    keeper.announce(D(30.0))
+    assert _run(keeper, 0.0, 10.0) == []
+
+
+def test_an_autopilot_on_another_course_gets_the_order_again_after_the_differ_period_then_every_period():
+    keeper = CourseKeeper(differ_period=2 * NS)
+    keeper.order(D(40.0))
+    keeper.announce(D(0.0))  # it missed the order
+    assert _run(keeper, 0.0, 6.95) == [(2.0, 40.0), (4.0, 40.0), (6.0, 40.0)]
+    keeper.announce(D(40.0))
+    assert _run(keeper, 7.0, 12.0) == []
+
+
+def test_a_silent_autopilot_hears_the_course_every_silent_period():
+    keeper = CourseKeeper(silent_period=NS // 2)
+    keeper.order(D(-20.0))
+    assert _run(keeper, 0.0, 1.95, silent=True) == [(0.0, 340.0), (0.5, 340.0), (1.0, 340.0), (1.5, 340.0)]
+
+
+def test_before_any_order_the_course_follows_the_autopilot():
+    """Start-up race: a user's first setpoint reaches the autopilot but not yet the console."""
+    keeper = CourseKeeper()
+    assert _run(keeper, 0.0, 1.0) == []  # nothing known, nothing sent
+    keeper.announce(D(0.0))  # engaged on its heading
+    assert _run(keeper, 1.0, 3.0) == []
+    keeper.announce(D(40.0))  # the user's order, missed by the console
+    assert _run(keeper, 3.0, 10.0) == []  # not undone by re-sending the adopted 0
+    assert keeper.course == pytest.approx(D(40.0)) and not keeper.ordered
+    assert _run(keeper, 10.0, 10.6, silent=True) == [(10.0, 40.0), (10.5, 40.0)]  # a restart hears it
+
+
+def test_an_order_outranks_what_the_autopilot_announces():
+    keeper = CourseKeeper()
+    keeper.announce(D(0.0))
+    keeper.order(D(90.0))
+    assert keeper.ordered
+    assert _run(keeper, 0.0, 2.15) == [(2.0, 90.0)]
+
+
+def test_same_angle_wraps_and_rejects_none():
+    assert same_angle(D(359.9999999999), D(-0.0000000001))
+    assert same_angle(0.0, 2 * math.pi)
+    assert not same_angle(None, 0.0) and not same_angle(0.0, None)
+    assert not same_angle(D(10.0), D(10.01))
