@@ -16,9 +16,9 @@ change it is ``1 - rms_D / rms_C``, both over the whole run and over the turn wi
 ``[t0, t0 + 150 s]`` (the same window in all four runs). The course change of D is checked against
 paper 1's constraints.
 
-A turn heels the ship (about 2 deg at 20 deg/min, 23 kn): the roll splits into a quasi-static heel
-(roll low-passed below ``HEEL_CUTOFF``, well under the 0.29 rad/s roll resonance) and the
-wave-frequency roll around it. Reductions are reported for the total roll and for the wave part.
+A turn heels the ship (0.87 deg in a steady 20 deg/min turn at 23 kn, and its onset rings the roll
+resonance): the roll splits into a quasi-static heel (roll low-passed below ``HEEL_CUTOFF``, well
+under the 0.29 rad/s roll resonance) and the wave-frequency roll around it. Reductions are reported for the total roll and for the wave part.
 One 400 s run holds about 18 roll periods, so reductions swing by several points with the sea's
 random phases: ``--seeds N`` repeats the four runs on N seas and reports mean and spread.
 """
