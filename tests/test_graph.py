@@ -189,6 +189,8 @@ def test_live_graph_follows_a_setpoint_from_another_process_and_stops_cleanly_on
         assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
     summary = json.loads((tmp_path / "s.json").read_text())
     setpoints = [m.data for _, _, m in read_messages(summary["log"], [T.COURSE_SETPOINT.name])]
-    assert setpoints == [40.0]
+    # the user's order, and at most a few re-sends of it by the plant's console if the autopilot's
+    # reader had not matched the helper's writer yet (a volatile reader at start-up); never another course
+    assert setpoints[0] == 40.0 and set(setpoints) == {40.0} and len(setpoints) <= 3, setpoints
     ex.shutdown()
     watcher.destroy_node()
