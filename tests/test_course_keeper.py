@@ -43,23 +43,20 @@ def test_a_silent_autopilot_hears_the_course_every_silent_period():
     assert _run(keeper, 0.0, 1.95, silent=True) == [(0.0, 340.0), (0.5, 340.0), (1.0, 340.0), (1.5, 340.0)]
 
 
-def test_before_any_order_the_course_follows_the_autopilot():
+def test_before_any_order_nothing_is_sent():
     """Start-up race: a user's first setpoint reaches the autopilot but not yet the console."""
     keeper = CourseKeeper()
-    assert _run(keeper, 0.0, 1.0) == []  # nothing known, nothing sent
     keeper.announce(D(0.0))  # engaged on its heading
-    assert _run(keeper, 1.0, 3.0) == []
+    assert _run(keeper, 0.0, 3.0) == [] and _run(keeper, 3.0, 4.0, silent=True) == []
     keeper.announce(D(40.0))  # the user's order, missed by the console
-    assert _run(keeper, 3.0, 10.0) == []  # not undone by re-sending the adopted 0
-    assert keeper.course == pytest.approx(D(40.0)) and not keeper.ordered
-    assert _run(keeper, 10.0, 10.6, silent=True) == [(10.0, 40.0), (10.5, 40.0)]  # a restart hears it
+    assert _run(keeper, 4.0, 10.0) == [] and _run(keeper, 10.0, 11.0, silent=True) == []  # not undone
+    assert keeper.course is None
 
 
 def test_an_order_outranks_what_the_autopilot_announces():
     keeper = CourseKeeper()
     keeper.announce(D(0.0))
     keeper.order(D(90.0))
-    assert keeper.ordered
     assert _run(keeper, 0.0, 2.15) == [(2.0, 90.0)]
 
 

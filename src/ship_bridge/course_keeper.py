@@ -9,10 +9,9 @@ course in force again
   it would engage on its own heading, and
 - when the autopilot has announced another course for ``differ_period`` (it missed a setpoint).
 
-Before anyone orders a course, the course in force is simply the one the autopilot announces
-(its own heading at engagement, or an order the console missed at start-up: a user's first
-setpoint can reach the autopilot and not yet the console). Such an adopted course is never held
-against the autopilot, which would undo the order the console missed.
+Until a course is ordered nothing is sent: the autopilot steers the heading it engaged on, and
+the console has nothing to hold against it. (Sending that heading back, as an earlier version
+did, undid a user's first order that had reached the autopilot and not yet the console.)
 
 Times are integer sim nanoseconds; angles radians in [0, 2 pi).
 """
@@ -42,9 +41,7 @@ class CourseKeeper:
     silent_period : int
         Sim ns between re-sends while the autopilot is silent.
     course : float or None
-        Course in force [rad].
-    ordered : bool
-        Whether ``course`` was ordered (a setpoint) rather than adopted from the autopilot.
+        Course in force [rad]: the last ordered one, None before any order.
     acked : float or None
         The course the autopilot last announced [rad].
     """
@@ -52,7 +49,6 @@ class CourseKeeper:
     differ_period: int = 2 * NS
     silent_period: int = NS // 2
     course: Optional[float] = None
-    ordered: bool = False
     acked: Optional[float] = None
     _differs_since: Optional[int] = None
     _last_sent: Optional[int] = None
@@ -60,7 +56,6 @@ class CourseKeeper:
     def order(self, course: float) -> None:
         """A valid setpoint was ordered (seen on the bridge's topic, or sent by the scenario's officer) [rad]."""
         self.course = course % (2 * math.pi)
-        self.ordered = True
 
     def announce(self, course: float) -> None:
         """The autopilot announced the course it steers [rad]."""
@@ -76,8 +71,6 @@ class CourseKeeper:
         autopilot_silent : bool
             The autopilot has not commanded for a while (dead, restarting).
         """
-        if not self.ordered and self.acked is not None:
-            self.course = self.acked
         if self.course is None:
             return None
         if same_angle(self.acked, self.course):
