@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import pytest
 
 from ship_bridge.course_keeper import NS, CourseKeeper, same_angle
 
@@ -29,18 +28,27 @@ def test_nothing_is_sent_while_the_autopilot_steers_the_ordered_course():
 
 
 def test_an_autopilot_on_another_course_gets_the_order_again_after_the_differ_period_then_every_period():
-    keeper = CourseKeeper(differ_period=2 * NS)
+    keeper = CourseKeeper(differ_period=3 * NS)
     keeper.order(D(40.0))
     keeper.announce(D(0.0))  # it missed the order
-    assert _run(keeper, 0.0, 6.95) == [(2.0, 40.0), (4.0, 40.0), (6.0, 40.0)]
+    assert _run(keeper, 0.0, 9.95) == [(3.0, 40.0), (6.0, 40.0), (9.0, 40.0)]
     keeper.announce(D(40.0))
-    assert _run(keeper, 7.0, 12.0) == []
+    assert _run(keeper, 10.0, 16.0) == []
 
 
 def test_a_silent_autopilot_hears_the_course_every_silent_period():
-    keeper = CourseKeeper(silent_period=NS // 2)
+    keeper = CourseKeeper(silent_period=7 * NS // 10)
     keeper.order(D(-20.0))
-    assert _run(keeper, 0.0, 1.95, silent=True) == [(0.0, 340.0), (0.5, 340.0), (1.0, 340.0), (1.5, 340.0)]
+    assert _run(keeper, 0.0, 2.25, silent=True) == [(0.0, 340.0), (0.7, 340.0), (1.4, 340.0), (2.1, 340.0)]
+
+
+def test_a_new_order_gives_the_autopilot_the_differ_period_to_take_it_up():
+    keeper = CourseKeeper(differ_period=2 * NS)
+    keeper.order(D(10.0))
+    keeper.announce(D(0.0))
+    assert _run(keeper, 0.0, 1.55) == []  # 10 deg not yet taken up
+    keeper.order(D(20.0))  # a new order at 1.5 s: its own 2 s, not what is left of the old one
+    assert _run(keeper, 1.6, 3.45) == [] and _run(keeper, 3.5, 3.75) == [(3.6, 20.0)]
 
 
 def test_before_any_order_nothing_is_sent():

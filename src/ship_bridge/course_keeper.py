@@ -19,7 +19,7 @@ Times are integer sim nanoseconds; angles radians in [0, 2 pi).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 NS = 1_000_000_000
@@ -39,7 +39,8 @@ class CourseKeeper:
     differ_period : int
         Sim ns the autopilot may announce another course before the course in force is re-sent.
     silent_period : int
-        Sim ns between re-sends while the autopilot is silent.
+        Sim ns without an autopilot command after which it counts as silent, and between re-sends
+        while it is.
     course : float or None
         Course in force [rad]: the last ordered one, None before any order.
     acked : float or None
@@ -50,12 +51,13 @@ class CourseKeeper:
     silent_period: int = NS // 2
     course: Optional[float] = None
     acked: Optional[float] = None
-    _differs_since: Optional[int] = None
-    _last_sent: Optional[int] = None
+    _differs_since: Optional[int] = field(default=None, init=False, repr=False)
+    _last_sent: Optional[int] = field(default=None, init=False, repr=False)
 
     def order(self, course: float) -> None:
         """A valid setpoint was ordered (seen on the bridge's topic, or sent by the scenario's officer) [rad]."""
         self.course = course % (2 * math.pi)
+        self._differs_since = None  # the autopilot gets differ_period to take up the new order
 
     def announce(self, course: float) -> None:
         """The autopilot announced the course it steers [rad]."""

@@ -33,15 +33,13 @@ import numpy as np
 from ship_bridge import rosenv
 from ship_bridge.alarms import AlarmName, AlarmPanel, Level, Throttle
 from ship_bridge.config import ConfigError
-from ship_bridge.course_keeper import CourseKeeper, same_angle
+from ship_bridge.course_keeper import NS, CourseKeeper, same_angle
 from ship_bridge.scenario import Scenario, SetpointEvent, load_scenario
 from ship_msgs import topics as T
 from ship_sim.vessel import Vessel, VesselContext, load_vessel
 
-NS = 1_000_000_000
 COMMAND_MAX_AGE = 10.0  # s of sim time a live command may be old (publish manual ones with a current stamp)
 COMMAND_MAX_LEAD = 1.0  # s of sim time a command's stamp may be ahead (no controller answers the future)
-SILENT_NS = NS // 2  # sim ns without an autopilot command after which it counts as silent
 HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle: once per sim second
 
 
@@ -144,7 +142,7 @@ class PlantNode:
         self.lost: set[str] = set()  # controllers the lockstep no longer waits for
         self.missed = {c: 0 for c in run.controllers}
         self.last_command_ns = {role: 0 for role in T.COMMAND_TOPICS}
-        self.console = CourseKeeper(silent_period=SILENT_NS)  # the course in force, re-sent to an autopilot that lost it
+        self.console = CourseKeeper()  # the course in force, re-sent to an autopilot that lost it
 
         pub = lambda topic: self.node.create_publisher(topic.msg_class, topic.name, topic.qos.to_rclpy())  # noqa: E731
         self.pub_clock = pub(T.CLOCK)
@@ -277,7 +275,7 @@ class PlantNode:
         # (ship_bridge.course_keeper); in lockstep not while a new course awaits its acknowledgement.
         if self.run.lockstep and self.awaiting_ack is not None:
             return
-        silent = T.AUTOPILOT in self.run.controllers and self.t_ns - self.last_command_ns[T.AUTOPILOT] > SILENT_NS
+        silent = T.AUTOPILOT in self.run.controllers and self.t_ns - self.last_command_ns[T.AUTOPILOT] > self.console.silent_period
         course = self.console.resend(self.t_ns, silent)
         if course is not None:
             self.pub_setpoint.publish(self.conv.course_setpoint(math.degrees(course)))
