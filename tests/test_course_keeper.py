@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-
 from ship_bridge.course_keeper import NS, CourseKeeper, same_angle
 
 D = math.radians

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ship_bridge.reproduce_bridge import HEEL_CUTOFF, roll_rms, split_heel
+from ship_bridge.reproduce_bridge import roll_rms, split_heel
 
 
 def test_split_heel_separates_a_turning_heel_from_wave_roll():
@@ -26,7 +26,6 @@ def test_split_heel_passes_roll_at_resonance_as_wave_roll():
     roll = np.sin(0.29 * t)
     _, wave = split_heel(t, roll)
     inner = (t > 50.0) & (t < 350.0)
-    assert 0.29 > 2 * HEEL_CUTOFF
     assert roll_rms(t[inner], wave[inner]) == pytest.approx(roll_rms(t[inner], roll[inner]), rel=0.06)
 
 

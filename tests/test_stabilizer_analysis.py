@@ -44,9 +44,79 @@ def test_controller_response_of_a_plain_lqr_is_its_gain(ship23):
     np.testing.assert_array_equal(controller_response(c, np.array([0.2, 0.9])), np.broadcast_to(c.K_x, (2, 2, 8)))
 
 
-def test_open_loop_is_the_plant_rao(ship23):
+def _random_controller(rng, k=3):
+    """A controller with filter states driven by the command too (B_xi_u != 0), unlike any W2 = rho design."""
+    from roll_stabilizer.controller import FwLqrController
+
+    a = rng.normal(size=(k, k)) - 3.0 * np.eye(k)
+    return FwLqrController(K_x=rng.normal(size=(2, 8)), K_xi=rng.normal(size=(2, k)), A_xi=a, B_xi_x=rng.normal(size=(k, 8)),
+                           B_xi_u=rng.normal(size=(k, 2)), limits=np.array([1.0, 1.0]), sample_period=0.1)
+
+
+def test_controller_response_with_command_driven_filters():
+    rng = np.random.default_rng(7)
+    c = _random_controller(rng)
+    w = np.array([0.1, 0.7, 2.3])
+    a = c.A_xi - c.B_xi_u @ c.K_xi
+    b = c.B_xi_x - c.B_xi_u @ c.K_x
+    direct = np.array([c.K_x + c.K_xi @ np.linalg.solve(1j * wi * np.eye(c.n_states) - a, b) for wi in w])
+    np.testing.assert_allclose(controller_response(c, w), direct, rtol=1e-10, atol=1e-12)
+
+
+def test_closed_loop_poles_are_roots_of_the_loop_determinant():
+    """det(sI - A + B K(s)) = 0 at every closed-loop pole that is not a pole of K(s) itself."""
+    rng = np.random.default_rng(11)
+    c = _random_controller(rng)
+    A = rng.normal(size=(8, 8))
+    B = rng.normal(size=(8, 2))
+    poles = closed_loop_poles(A, B, c)
+    assert poles.shape == (8 + c.n_states,)
+    for s in poles:
+        k = np.linalg.solve(np.eye(2) + c.K_xi @ np.linalg.solve(s * np.eye(c.n_states) - c.A_xi, c.B_xi_u),
+                            c.K_x + c.K_xi @ np.linalg.solve(s * np.eye(c.n_states) - c.A_xi, c.B_xi_x))
+        m = s * np.eye(8) - A + B @ k
+        assert abs(np.linalg.det(m)) < 1e-6 * np.prod(np.linalg.norm(m, axis=1))
+
+
+def test_closed_loop_poles_of_a_fwlqr_design_are_its_design_poles(ship23):
+    d = rp._design(_fwlqr(), ship23)
+    lm = linear_model(ship23.model, d.design_frequency)
+    got = np.sort_complex(closed_loop_poles(lm.A, lm.B, d.controller))
+    np.testing.assert_allclose(got, np.sort_complex(d.gain.closed_loop_poles), rtol=1e-8, atol=1e-10)
+
+
+def _frozen_closed_loop_roll(model, controller, omega0):
+    """Roll per metre of wave at omega0 from the constant-coefficient model frozen at omega0 (eqs. 17-19)."""
+    lm = linear_model(model, omega0)
+    n, k = 8, controller.n_states
+    closed = np.zeros((n + k, n + k))
+    closed[:n, :n] = lm.A - lm.B @ controller.K_x
+    closed[:n, n:] = -lm.B @ controller.K_xi
+    closed[n:, :n] = controller.B_xi_x - controller.B_xi_u @ controller.K_x
+    closed[n:, n:] = controller.A_xi - controller.B_xi_u @ controller.K_xi
+    force = np.zeros(n + k, dtype=complex)
+    force[:n] = lm.E @ model.db.excitation(np.array([omega0]), BEAM)[0]
+    return np.linalg.solve(1j * omega0 * np.eye(n + k) - closed, force)[3]
+
+
+@pytest.mark.parametrize("speed, pod_wd, method", [(23.0, None, "fwlqr"), (23.0, None, "lqr"), (7.0, 0.8, "fwlqr")])
+def test_closed_loop_rao_equals_the_frozen_state_space_at_its_own_frequency(speed, pod_wd, method):
+    """At w0 the frequency-dependent loop is the eqs. 17-19 model frozen at w0: they must agree exactly (beam seas)."""
+    ship = rp.build_ship(speed, None, 0, pod_natural_frequency=pod_wd)
+    cfg = _fwlqr() if method == "fwlqr" else rp._config(BASE, method=DesignMethod.LQR.value, actuators=("fin", "pod"))
+    c = rp._design(cfg, ship).controller
+    for w0 in (0.2, 0.3, 0.65, 1.2):
+        got = closed_loop_rao(ship.model, c, np.array([w0]), BEAM)[0, 1]
+        assert got == pytest.approx(_frozen_closed_loop_roll(ship.model, c, w0), rel=1e-9)
+
+
+def test_a_zero_gain_gives_the_plant_rao(ship23):
+    import dataclasses
+
+    c = rp._design(_fwlqr(), ship23).controller
+    zero = dataclasses.replace(c, K_x=0 * c.K_x, K_xi=0 * c.K_xi)
     w = np.linspace(0.2, 1.5, 7)
-    np.testing.assert_array_equal(closed_loop_rao(ship23.model, None, w, BEAM), rao(ship23.model, w, BEAM))
+    np.testing.assert_allclose(closed_loop_rao(ship23.model, zero, w, BEAM), rao(ship23.model, w, BEAM), rtol=1e-12, atol=1e-15)
 
 
 def test_closed_loop_rao_matches_the_time_domain_plant_in_small_regular_waves():
@@ -152,7 +222,7 @@ def test_steady_turn_matches_the_time_domain_plant():
     from ship_sim.cruise.vessel import build_cruise_ship
 
     ship = rp.build_ship(23.0, None, 0)
-    turn = steady_turn(linear_model(ship.model, 0.1).A, math.radians(20.0 / 60.0))
+    turn = steady_turn(linear_model(ship.model, ship.model.db.omega_min).A, math.radians(20.0 / 60.0))
     assert turn["heel"] < 0.0 < turn["pod"]  # a starboard turn heels the ship outward, to port
     # the nonlinear plant held on that pod angle settles to the same turn and heel
     x = _hold(ship, [0.0, turn["pod"]])

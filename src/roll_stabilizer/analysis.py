@@ -11,8 +11,9 @@ with H_phi the roll response per metre of wave amplitude of the ship with its co
 side is :func:`ship_sim.cruise.model.impedance` (frequency-dependent A(w), B(w) at the encounter
 frequency, as :func:`ship_sim.cruise.model.rao`); the controller is the run-time
 :class:`~roll_stabilizer.controller.FwLqrController` with its weight filters, the fin a first-order
-lag (eq. 10) and the pod a second-order servo (eq. 16), all linear: **saturation is not modelled**,
-so the time domain falls below these values when fins or pods hit their limits.
+lag (eq. 10) and the pod a second-order servo (eq. 16), all linear and continuous: **saturation is
+not modelled** (the time domain falls below these values when fins or pods hit their limits), nor
+the 0.1 s sampling of the controller (under 1 deg of phase at the roll resonance).
 """
 
 from __future__ import annotations
@@ -48,17 +49,18 @@ def controller_response(controller: FwLqrController, omega: np.ndarray) -> np.nd
         return np.array(K_x)
     s = 1j * omega[:, None, None]
     phi = np.linalg.inv(s * np.eye(k) - controller.A_xi)
-    lhs = np.eye(2) + controller.K_xi @ phi @ controller.B_xi_u
+    lhs = np.eye(controller.K_x.shape[0]) + controller.K_xi @ phi @ controller.B_xi_u
     return np.linalg.solve(lhs, K_x + controller.K_xi @ phi @ controller.B_xi_x)
 
 
 def closed_loop_rao(model, controller: Optional[FwLqrController], omega: np.ndarray, direction: float) -> np.ndarray:
     """Response (y, phi, psi) per metre of wave amplitude with the stabilizer in the loop [m/m, rad/m].
 
-    Solves, at each wave frequency w (encounter frequency w_e on the radiation side),
+    Solves, at each wave frequency w (encounter frequency w_e on the radiation side), for the
+    displacements eta = (y, phi, psi) and the fin and pod angles
 
-    ``Z(w_e) xi - F_a alpha - F_d delta = X(w)``, ``alpha = G_fin u_1``, ``delta = G_pod u_2``,
-    ``u = -K(jw_e) x(xi, alpha, delta)``
+    ``Z(w_e) eta - F_a alpha - F_d delta = X(w)``, ``alpha = G_fin u_1``, ``delta = G_pod u_2``,
+    ``u = -K(jw_e) x(eta, alpha, delta)``
 
     with ``x = [v p r phi psi alpha delta' delta]``, ``v = jw_e y`` etc., ``F_a, F_d`` the fin and pod
     force derivatives of the linear model (eqs. 5-16 at zero deflection).
@@ -110,25 +112,42 @@ def closed_loop_rao(model, controller: Optional[FwLqrController], omega: np.ndar
 
 
 def spectral_rms(response: np.ndarray, spectrum: np.ndarray, omega: np.ndarray) -> float:
-    """``sqrt(integral |H|^2 S dw)`` by the trapezoidal rule [unit of H times m].
+    """RMS of a linear response to a stationary sea, ``sqrt(integral |H|^2 S dw)`` (trapezoidal rule).
 
     Parameters
     ----------
     response : ndarray, shape (n,)
-        Complex response per metre of wave amplitude at ``omega``.
+        Complex response H per metre of wave amplitude at ``omega``.
     spectrum : ndarray, shape (n,)
         Wave spectrum S(w) [m^2 s/rad].
     omega : ndarray, shape (n,)
         Frequencies [rad/s], increasing and covering the spectrum's energy.
+
+    Returns
+    -------
+    float
+        RMS in the unit of H times m (rad for a roll RAO in rad/m).
     """
     return float(np.sqrt(np.trapezoid(np.abs(response) ** 2 * spectrum, omega)))
 
 
 def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController) -> np.ndarray:
-    """Eigenvalues of a linear plant ``x' = A x + B u`` (eqs. 17-19) with the controller, filters included [1/s].
+    """Eigenvalues of a linear plant ``x' = A x + B u`` (eqs. 17-19) with the controller, filters included.
 
     Used to check a gain on a plant other than the one it was designed for (Table 5: a gain
     designed for the catalogue pod on a slower one); the design itself always has Re < 0.
+
+    Parameters
+    ----------
+    A : ndarray, shape (8, 8)
+    B : ndarray, shape (8, 2)
+        Of :func:`ship_sim.cruise.model.linear_model` (columns ``[alpha_c, delta_c]``).
+    controller : FwLqrController
+
+    Returns
+    -------
+    ndarray, shape (8 + k,), complex
+        Closed-loop poles [1/s] of ``[x; xi]``.
     """
     n, k = A.shape[0], controller.n_states
     closed = np.zeros((n + k, n + k))
@@ -149,7 +168,9 @@ def steady_turn(A: np.ndarray, rate: float) -> dict[str, float]:
     Parameters
     ----------
     A : ndarray, shape (8, 8)
-        State matrix of :func:`ship_sim.cruise.model.linear_model` (take a low frequency: a turn is slow).
+        State matrix of :func:`ship_sim.cruise.model.linear_model`. The potential damping b(w) of
+        the frozen frequency enters the result: take the database's lowest frequency (a turn is
+        slow), where it matches the time-domain plant's steady turn to 1 % (tested).
     rate : float
         Yaw rate [rad/s], + to starboard.
 

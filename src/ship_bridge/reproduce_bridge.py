@@ -146,8 +146,8 @@ def run_seed(base: dict, seed: int, workdir: Path) -> dict:
 def turn_budget(base: dict) -> dict:
     """Heel of the autopilot's steady turn and the fin angle that would hold it (``roll_stabilizer.analysis.steady_turn``).
 
-    At the autopilot's rate-of-turn limit, on the vessel's constant-coefficient model at 0.1 rad/s
-    (the lowest frequency of the database grid: a turn is slow). Angles in deg, the rate in deg/min.
+    At the autopilot's rate-of-turn limit, on the vessel's constant-coefficient model at the
+    database's lowest frequency (a turn is slow). Angles in deg, the rate in deg/min.
     """
     import math
 
@@ -161,7 +161,7 @@ def turn_budget(base: dict) -> dict:
 
     vessel = load_vessel(base["vessel"], VesselContext(speed_kn=base.get("speed_kn")))
     rate = load_file(AutopilotConfig, resolve(base.get("autopilot", "default"), "autopilot")).turn_rate.max_rate
-    turn = steady_turn(linear_model(vessel.model, 0.1).A, rate)
+    turn = steady_turn(linear_model(vessel.model, vessel.model.db.omega_min).A, rate)
     return {"rate_deg_min": rate / DEG_PER_MIN, "heel_deg": math.degrees(turn["heel"]), "fin_to_hold_deg": math.degrees(turn["fin_to_hold"]),
             "fin_limit_deg": math.degrees(load_stabilizer_config(base.get("stabilizer", "default")).fin_limit)}
 
