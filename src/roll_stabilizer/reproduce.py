@@ -24,11 +24,10 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
-from tqdm import tqdm
 
 from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabilizer_config
 from roll_stabilizer.controller import FwLqrController, step
-from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI, PlantModel
+from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
 from ship_bridge.config import DEG, read_yaml, resolve
 
@@ -168,11 +167,13 @@ def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
         ship = build_ship(speed, waves, 0)  # regular waves: no random phases
         ref = simulate(ship, None, base.switch_on_time)
         a0 = amplitude(ref, REGULAR_WINDOW)
+        at = np.array([waves.frequency])
+        h_off = abs(closed_loop_rao(ship.model, None, at, BEAM)[0, 1])
         for acts in (("fin",), ("pod",), ("fin", "pod")):
             d = _design(_config(base, method=DesignMethod.LQR.value, actuators=acts), ship)
             tr = simulate(ship, d.controller, base.switch_on_time)
             a1 = amplitude(tr, REGULAR_WINDOW)
-            h_on, h_off = (abs(closed_loop_rao(ship.model, c, np.array([waves.frequency]), BEAM)[0, 1]) for c in (d.controller, None))
+            h_on = abs(closed_loop_rao(ship.model, d.controller, at, BEAM)[0, 1])
             rows.append(dict(speed_kn=speed, actuators="+".join(acts), design_frequency_rad_s=d.design_frequency,
                              roll_amplitude_off_deg=math.degrees(a0), roll_amplitude_on_deg=math.degrees(a1),
                              reduction_pct=reduction(a1, a0), expected_pct=reduction(h_on, h_off), paper_pct=PAPER_REGULAR[(speed, acts)]))
@@ -212,7 +213,7 @@ def expected_reduction(ship, controller: FwLqrController, sea: Sea, stability_fr
     from ship_sim.cruise.waves import ittc_spectrum
 
     db = ship.model.db
-    omega = np.linspace(max(db.omega_min, 0.1), min(db.omega_max, 2.5), 2000)
+    omega = np.linspace(db.omega_min, db.omega_max, 2000)
     lm = linear_model(ship.model, stability_frequency)
     if np.max(closed_loop_poles(lm.A, lm.B, controller).real) >= 0.0:
         return float("nan")
@@ -222,7 +223,8 @@ def expected_reduction(ship, controller: FwLqrController, sea: Sea, stability_fr
     return reduction(on, off)
 
 
-def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+def mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (0 for a single value) of per-seed results."""
     a = np.asarray(values, dtype=float)
     return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
 
@@ -262,9 +264,9 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
             if name not in traces:
                 traces[name] = (tr, d)
     out: dict[str, Any] = dict(sea=sea.label, significant_height_m=sea.hs, modal_period_s=sea.t0, wave_peak_rad_s=sea.peak,
-                               roll_spectrum_peak_rad_s=roll_peak, seeds=list(seeds), roll_rms_off_deg=_mean_sd(off_deg)[0], cases={})
+                               roll_spectrum_peak_rad_s=roll_peak, seeds=list(seeds), roll_rms_off_deg=float(np.mean(off_deg)), cases={})
     for name, d in designs.items():
-        mean, sd = _mean_sd(per_seed[name])
+        mean, sd = mean_sd(per_seed[name])
         paper = PAPER_IRREGULAR["lqr"] if name == "lqr" else PAPER_WEIGHTING[name]
         out["cases"][name] = dict(design_frequency_rad_s=d.design_frequency, weight_peak_rad_s=None if d.w11 is None else _peak_of(d),
                                   weight_peak_gain=None if d.w11 is None else float(np.max(d.w11.magnitude(np.linspace(0.01, 3, 3000)))),
@@ -279,8 +281,6 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
         "wave_peak_best_of_four": dict(seeds_won=sum(best), of=len(seeds),
                                        expected=all(c["wave_peak"]["expected_pct"] > c[o]["expected_pct"] for o in others)),
     }
-    out["fwlqr_vs_lqr"] = dict(lqr_pct=c["lqr"]["reduction_pct"], fwlqr_pct=c["wave_peak"]["reduction_pct"],
-                               paper_lqr_pct=PAPER_IRREGULAR["lqr"], paper_fwlqr_pct=PAPER_IRREGULAR["fwlqr"])
     return out, traces
 
 
@@ -295,7 +295,7 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tupl
     The primary reading ("fixed") keeps the gain designed for the vessel file's pod (omega_d 3 rad/s)
     while the pod is slowed, as a ship's stabilizer would be tuned once for its catalogue pod; the
     paper's "a slow pod makes roll worse" is then a closed loop that the slow pod destabilises
-    (``max_real_pole_per_s`` > 0: roll grows until the pod saturates). "Redesigned" designs the gain
+    (``fixed_max_real_pole_per_s`` > 0: roll grows until the pod saturates). "Redesigned" designs the gain
     knowing each omega_d: an LQR that knows its actuator never amplifies the roll this way.
     """
     from roll_stabilizer.analysis import closed_loop_poles
@@ -303,9 +303,9 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tupl
 
     cfg = _fw(_config(base, actuators=("pod",)), sea.peak, base.fwlqr.roll_weight.peak_gain)
     fixed = _design(cfg, build_ship(7.0, None, 0))  # designed for the catalogue pod (omega_d of the vessel file)
-    refs = {seed: build_ship(7.0, sea.waves(), seed) for seed in seeds}
-    r0 = {seed: rms(simulate(ship, None, cfg.switch_on_time), IRREGULAR_WINDOW) for seed, ship in refs.items()}
-    rows, traces = [], {"none": simulate(refs[seeds[0]], None, cfg.switch_on_time)}
+    refs = {seed: simulate(build_ship(7.0, sea.waves(), seed), None, cfg.switch_on_time) for seed in seeds}
+    r0 = {seed: rms(ref, IRREGULAR_WINDOW) for seed, ref in refs.items()}
+    rows, traces = [], {"none": refs[seeds[0]]}
     cases = {**PAPER_TABLE5, **{wd: (None, None) for wd in EXTRA_OMEGA_D}}
     for wd, (paper_rate, paper_red) in cases.items():
         plant = build_ship(7.0, None, 0, pod_natural_frequency=wd)
@@ -313,19 +313,19 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tupl
         lm = linear_model(plant.model, fixed.design_frequency)
         result: dict[str, Any] = dict(omega_d_rad_s=wd, paper_max_rate=paper_rate, paper_pct=paper_red,
                                       fixed_max_real_pole_per_s=float(np.max(closed_loop_poles(lm.A, lm.B, fixed.controller).real)))
+        ships = [build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd) for seed in seeds]
         for label, d in (("fixed", fixed), ("redesigned", redesigned)):
             red, rate = [], []
-            for seed in seeds:
-                ship = build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd)
+            for seed, ship in zip(seeds, ships):
                 tr = simulate(ship, d.controller, cfg.switch_on_time)
                 red.append(reduction(rms(tr, IRREGULAR_WINDOW), r0[seed]))
                 rate.append(math.degrees(float(np.max(np.abs(tr.pod_rate[tr.t >= cfg.switch_on_time])))))
                 if label == "fixed" and seed == seeds[0]:
                     traces[wd] = tr
-            mean, sd = _mean_sd(red)
+            mean, sd = mean_sd(red)
             result.update({f"{label}_reduction_pct": mean, f"{label}_reduction_sd_pct": sd, f"{label}_reduction_per_seed_pct": red,
-                           f"{label}_max_pod_rate_deg_s": float(np.mean(rate)),
-                           f"{label}_expected_pct": expected_reduction(plant, d.controller, sea, fixed.design_frequency)})
+                           f"{label}_max_pod_rate_deg_s": float(np.mean(rate)),  # mean over seeds of each run's peak
+                           f"{label}_expected_pct": expected_reduction(plant, d.controller, sea, d.design_frequency)})
         rows.append(result)
     return rows, traces
 
@@ -562,7 +562,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         summary["orderings"].update(regular_orderings(summary["regular"]))
         if figs:
             summary["figures"] += figure_regular(traces, args.out, base.switch_on_time)
-    for sea in tqdm(_seas(args), desc="seas", disable=args.json):
+    for sea in _seas(args):
         tag = f"t0_{sea.t0:g}s"
         if args.only in ("all", "irregular"):
             res, traces = run_irregular(base, sea, seeds, args.low_gain)

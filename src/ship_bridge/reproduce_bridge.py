@@ -167,7 +167,7 @@ def turn_budget(base: dict) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    import numpy as np
+    from roll_stabilizer.reproduce import mean_sd
 
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
@@ -181,9 +181,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     first = base["seed"] if args.seed is None else args.seed
     with tempfile.TemporaryDirectory(prefix="bridge-") as tmp:
         per_seed = [run_seed(base, seed, Path(tmp)) for seed in range(first, first + args.seeds)]
-    def mean_sd(values: list[float]) -> tuple[float, float]:
-        return float(np.mean(values)), float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
-
     keys = [f"{n}_{w}" for n in ("total", "wave") for w in ("run", "turn_window")]
     summary = {k: {f: mean_sd([r[k][f] for r in per_seed]) for f in ("held_pct", "turning_pct", "difference_points")} for k in keys}
     report = {"scenario": args.scenario, "seeds": [r["seed"] for r in per_seed], "mean_sd": summary, "per_seed": per_seed,
