@@ -172,7 +172,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
     parser.add_argument("--seed", type=int, help="first seed (default: the scenario's)")
-    parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the four cases on (default 1; about 1.5 min each)")
+    parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the four cases on (default 1; about 1 min each)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args(argv)
     if args.seeds < 1:
