@@ -34,6 +34,8 @@ from typing import Optional
 import numpy as np
 import scipy.linalg
 
+from ship_bridge.config import wrap_to_pi
+
 
 @dataclass(frozen=True)
 class PodShareModel:
@@ -86,5 +88,5 @@ def stabilizer_state(joints: dict[str, tuple[float, float]], heading_ref: Option
     phi, p = joints["roll"]
     psi, r = joints["yaw"]
     alpha = joints["fin"][0]
-    psi_e = 0.0 if heading_ref is None else (psi - heading_ref + np.pi) % (2 * np.pi) - np.pi
+    psi_e = 0.0 if heading_ref is None else float(wrap_to_pi(psi - heading_ref))
     return np.array([v, p, r, phi, psi_e, alpha, pod_share[1], pod_share[0]])

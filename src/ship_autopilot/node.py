@@ -14,11 +14,11 @@ import sys
 import time
 from typing import Optional, Sequence
 
-from ship_autopilot.pd import CourseReference, PDGains, autopilot_command, load_gains, wrap_to_pi
+from ship_autopilot.pd import CourseReference, PDGains, autopilot_command, load_gains
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
 from ship_bridge import rosenv
 from ship_bridge.alarms import AlarmName, Level, Throttle
-from ship_bridge.config import ConfigError, load_file, resolve
+from ship_bridge.config import ConfigError, load_file, resolve, wrap_to_pi
 from ship_msgs import topics as T
 
 ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in force before engaging (default)

@@ -8,12 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ship_bridge.config import ConfigError, load, read_yaml, resolve, setting
-
-
-def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap an angle [rad] to [-pi, pi): the shortest way round."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+from ship_bridge.config import ConfigError, load, read_yaml, resolve, setting, wrap_to_pi
 
 
 @dataclass(frozen=True)

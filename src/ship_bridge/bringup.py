@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from ship_bridge import rosenv
-from ship_bridge.config import ConfigError
+from ship_bridge.config import ConfigError, wrap_to_pi
 from ship_bridge.scenario import Scenario, load_scenario
 from ship_msgs import topics as T
 
@@ -142,7 +142,7 @@ def log_metrics(log: Path, scenario: Scenario) -> dict:
     for i, ev in enumerate(events):
         end = events[i + 1].time if i + 1 < len(events) else t[-1] + 1.0
         mask = (t >= ev.time) & (t < end)
-        change = (ev.course - previous + math.pi) % (2 * math.pi) - math.pi
+        change = float(wrap_to_pi(ev.course - previous))
         entry = {"t0_s": ev.time, "from_deg": math.degrees(previous) % 360, "to_deg": math.degrees(ev.course) % 360,
                  "change_deg": math.degrees(change)}
         if abs(change) > 1e-9 and mask.sum() > 2:

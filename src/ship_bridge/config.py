@@ -16,12 +16,18 @@ import typing
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
+import numpy as np
 import yaml
 
 from ship_bridge.rosenv import REPO_ROOT
 
 CONFIG_DIR = REPO_ROOT / "config"
 DEG = math.pi / 180.0
+
+
+def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap an angle [rad] to [-pi, pi): the shortest way round."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 T = TypeVar("T")
 
