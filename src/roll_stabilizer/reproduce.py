@@ -30,6 +30,7 @@ from roll_stabilizer.controller import FwLqrController, step
 from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
 from ship_bridge.config import DEG, read_yaml, resolve
+from ship_bridge.plotting import headless_pyplot
 
 T_END = 400.0  # s, paper
 REGULAR_WINDOW = (300.0, 400.0)  # s: steady state after switch-on at 200 s (amplitude = half peak-to-peak)
@@ -356,18 +357,9 @@ def design_timing(base: StabilizerConfig, repeats: int = 5) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def figure_regular(traces: dict, out: Path, switch_on: float) -> list[str]:
     """Figs. 11-16: wave, roll, yaw, fin and pod angles of the six regular-wave cases."""
-    plt = _plt()
+    plt = headless_pyplot()
     names = []
     for number, ((speed, acts), tr) in zip(range(11, 17), traces.items()):
         fig, ax = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
@@ -396,7 +388,7 @@ def figure_regular(traces: dict, out: Path, switch_on: float) -> list[str]:
 
 def figure_irregular(result: dict, traces: dict, out: Path, tag: str) -> list[str]:
     """Figs. 18-21: weight magnitudes, weighting cases, LQR vs FW-LQR (full and fine view)."""
-    plt = _plt()
+    plt = headless_pyplot()
     names = []
     w = np.linspace(0.05, 2.0, 800)
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -443,7 +435,7 @@ def figure_irregular(result: dict, traces: dict, out: Path, tag: str) -> list[st
 
 def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: str) -> list[str]:
     """Fig. 22: wave, roll and pod rate, 300-400 s, for the four omega_d."""
-    plt = _plt()
+    plt = headless_pyplot()
     fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     ref = traces["none"]
     sel = ref.t >= 300.0

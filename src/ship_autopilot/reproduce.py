@@ -81,10 +81,9 @@ def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
 
 
 def _plot_fig3(path: Path, vessel, designs: dict[str, tuple[float, float]], duration: float) -> None:
-    import matplotlib
+    from ship_bridge.plotting import headless_pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = headless_pyplot()
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for name, (kp, kd) in designs.items():
@@ -112,10 +111,9 @@ def _sequence_overshoots(tr) -> list[dict[str, float]]:
 
 
 def _plot_fig4(path: Path, vessel, designs: dict[str, tuple[float, float]]) -> dict[str, list]:
-    import matplotlib
+    from ship_bridge.plotting import headless_pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = headless_pyplot()
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     result = {}

@@ -21,14 +21,25 @@ from typing import Optional
 import numpy as np
 
 from ship_bridge.bag import read_messages
+from ship_msgs import topics as T
 
-STATE = "/ship/state"
-RUDDER_COMMAND = "/autopilot/rudder_command"
-STABILIZER_COMMAND = "/stabilizer/command"
-SET_COURSE = "/autopilot/set_course"
-COURSE_SETPOINT = "/bridge/course_setpoint"
-WAVE = "/ship/wave_elevation"
+STATE = T.STATE.name
+RUDDER_COMMAND = T.RUDDER_COMMAND.name
+STABILIZER_COMMAND = T.STABILIZER_COMMAND.name
+SET_COURSE = T.SET_COURSE.name
+COURSE_SETPOINT = T.COURSE_SETPOINT.name
+WAVE = T.WAVE_ELEVATION.name
 NS = 1e-9
+
+
+def headless_pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (figures to files, no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 @dataclass(frozen=True)
@@ -135,11 +146,7 @@ def plot_log(log: str | Path, out_dir: str | Path, dpi: int = 130) -> list[Path]
     ValueError
         If the log has no ``/ship/state`` heading to plot.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = headless_pyplot()
     s = load_series(log)
     if "yaw" not in s.joints:
         raise ValueError(f"{log}: no /ship/state messages with a 'yaw' joint: nothing to plot")

@@ -222,10 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="seed of the irregular-wave phases")
     ap.add_argument("--json", action="store_true", help="also print the JSON summary to stdout")
     args = ap.parse_args(argv)
-    import matplotlib
+    from ship_bridge.plotting import headless_pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = headless_pyplot()
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
