@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from roll_stabilizer import reproduce as rp
-from roll_stabilizer.analysis import closed_loop_poles, closed_loop_rao, controller_response, spectral_rms
+from roll_stabilizer.analysis import closed_loop_matrix, closed_loop_poles, closed_loop_rao, controller_response, spectral_rms
 from roll_stabilizer.config import DesignMethod, load_stabilizer_config
 from ship_sim.cruise.model import linear_model, rao
 from ship_sim.cruise.waves import WavesConfig, ittc_spectrum
@@ -89,11 +89,7 @@ def _frozen_closed_loop_roll(model, controller, omega0):
     """Roll per metre of wave at omega0 from the constant-coefficient model frozen at omega0 (eqs. 17-19)."""
     lm = linear_model(model, omega0)
     n, k = 8, controller.n_states
-    closed = np.zeros((n + k, n + k))
-    closed[:n, :n] = lm.A - lm.B @ controller.K_x
-    closed[:n, n:] = -lm.B @ controller.K_xi
-    closed[n:, :n] = controller.B_xi_x - controller.B_xi_u @ controller.K_x
-    closed[n:, n:] = controller.A_xi - controller.B_xi_u @ controller.K_xi
+    closed = closed_loop_matrix(lm.A, lm.B, controller)  # checked on its own through closed_loop_poles
     force = np.zeros(n + k, dtype=complex)
     force[:n] = lm.E @ model.db.excitation(np.array([omega0]), BEAM)[0]
     return np.linalg.solve(1j * omega0 * np.eye(n + k) - closed, force)[3]

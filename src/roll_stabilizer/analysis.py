@@ -131,11 +131,11 @@ def spectral_rms(response: np.ndarray, spectrum: np.ndarray, omega: np.ndarray) 
     return float(np.sqrt(np.trapezoid(np.abs(response) ** 2 * spectrum, omega)))
 
 
-def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController) -> np.ndarray:
-    """Eigenvalues of a linear plant ``x' = A x + B u`` (eqs. 17-19) with the controller, filters included.
+def closed_loop_matrix(A: np.ndarray, B: np.ndarray, controller: FwLqrController) -> np.ndarray:
+    """State matrix of a linear plant ``x' = A x + B u`` (eqs. 17-19) closed by the controller, filters included.
 
-    Used to check a gain on a plant other than the one it was designed for (Table 5: a gain
-    designed for the catalogue pod on a slower one); the design itself always has Re < 0.
+    With ``xi' = A_xi xi + B_xi_x x + B_xi_u u`` and ``u = -K_x x - K_xi xi`` (eq. 43), the state
+    ``[x; xi]`` obeys ``[x; xi]' = M [x; xi]`` (plus the disturbance on x).
 
     Parameters
     ----------
@@ -146,8 +146,8 @@ def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController)
 
     Returns
     -------
-    ndarray, shape (8 + k,), complex
-        Closed-loop poles [1/s] of ``[x; xi]``.
+    ndarray, shape (8 + k, 8 + k)
+        M [1/s].
     """
     n, k = A.shape[0], controller.n_states
     closed = np.zeros((n + k, n + k))
@@ -155,7 +155,16 @@ def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController)
     closed[:n, n:] = -B @ controller.K_xi
     closed[n:, :n] = controller.B_xi_x - controller.B_xi_u @ controller.K_x
     closed[n:, n:] = controller.A_xi - controller.B_xi_u @ controller.K_xi
-    return np.linalg.eigvals(closed)
+    return closed
+
+
+def closed_loop_poles(A: np.ndarray, B: np.ndarray, controller: FwLqrController) -> np.ndarray:
+    """Eigenvalues of :func:`closed_loop_matrix` [1/s], shape (8 + k,).
+
+    Used to check a gain on a plant other than the one it was designed for (Table 5: a gain
+    designed for the catalogue pod on a slower one); the design itself always has Re < 0.
+    """
+    return np.linalg.eigvals(closed_loop_matrix(A, B, controller))
 
 
 def steady_turn(A: np.ndarray, rate: float) -> dict[str, float]:
