@@ -36,3 +36,16 @@ def ore_carrier():
     from ship_sim.vessel import load_vessel
 
     return load_vessel("ore_carrier")
+
+
+@pytest.fixture
+def ros1_mcap(tmp_path) -> Path:
+    """An empty MCAP file with the ros1 profile: readers of ROS 2 logs must refuse it."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "ros1.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros1", library="test")
+        w.finish()
+    return path

@@ -125,16 +125,9 @@ def test_bad_logs(tmp_path):
         list(read_messages(tmp_path / "junk.mcap"))
 
 
-def test_non_ros2_profile_is_refused(tmp_path):
-    from mcap.writer import Writer
-
-    path = tmp_path / "other.mcap"
-    with open(path, "wb") as f:
-        w = Writer(f)
-        w.start(profile="ros1", library="x")
-        w.finish()
+def test_non_ros2_profile_is_refused(ros1_mcap):
     with pytest.raises(LogError, match="profile is 'ros1', expected 'ros2'"):
-        list(read_messages(path))
+        list(read_messages(ros1_mcap))
 
 
 def test_rosbag2_metadata_record_and_the_checker(tmp_path):

@@ -133,16 +133,9 @@ def test_truncated_log_is_refused_unless_allowed(lockstep_log, tmp_path):
         open_for_replay(cut, ReplayOptions(allow_truncated=True))
 
 
-def test_non_ros2_profile_is_refused(tmp_path):
-    from mcap.writer import Writer
-
-    path = tmp_path / "ros1.mcap"
-    with open(path, "wb") as f:
-        w = Writer(f)
-        w.start(profile="ros1", library="test")
-        w.finish()
+def test_non_ros2_profile_is_refused(ros1_mcap):
     with pytest.raises(LogError, match="profile is 'ros1', expected 'ros2'"):
-        open_for_replay(path, ReplayOptions())
+        open_for_replay(ros1_mcap, ReplayOptions())
 
 
 def _edited_copy(log: Path, tmp_path: Path, edit) -> Path:
