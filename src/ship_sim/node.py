@@ -126,6 +126,7 @@ class PlantNode:
         self.node = Node("plant", context=context)
         self.log = self.node.get_logger()
         self.dt_ns = int(round(vessel.sample_period * NS))
+        self._command_bounds = {n: math.pi / 2 for n in vessel.command_names}  # plausibility bound of any command [rad]
         self.k = 0
         self.x = vessel.initial_state(run.initial_heading)
         self.contrib: dict[str, dict[str, float]] = {role: {} for role in T.COMMAND_TOPICS}
@@ -342,7 +343,7 @@ class PlantNode:
 
     def _on_command(self, role: str, msg) -> None:
         try:
-            ns, command = self.conv.read_command(msg, self.vessel.command_names, {n: math.pi / 2 for n in self.vessel.command_names})
+            ns, command = self.conv.read_command(msg, self.vessel.command_names, self._command_bounds)
             # no answer comes from the future; live mode also refuses commands older than COMMAND_MAX_AGE
             self.conv.check_stamp(ns, self.t_ns, max_past=math.inf if self.run.lockstep else COMMAND_MAX_AGE, max_future=COMMAND_MAX_LEAD)
         except self.conv.InvalidMessage as exc:
