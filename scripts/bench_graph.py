@@ -25,7 +25,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
-from ship_bridge import rosenv  # noqa: E402
+from ship_msgs import rosenv  # noqa: E402
 
 
 
@@ -49,7 +49,7 @@ PONG = textwrap.dedent("""
     import sys, rclpy
     from rclpy.experimental import EventsExecutor
     sys.path.insert(0, sys.argv[1])
-    from ship_bridge import rosenv
+    from ship_msgs import rosenv
     rosenv.configure()
     from ship_msgs import topics as T
     rclpy.init()
@@ -136,7 +136,7 @@ def model_cost(scenario: str, steps: int) -> dict:
     """
     import numpy as np
 
-    from ship_bridge.scenario import load_scenario
+    from ship_sim.scenario import load_scenario
     from ship_sim.vessel import load_vessel
 
     sc = load_scenario(scenario)

@@ -26,9 +26,9 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
-from ship_bridge.config import read_yaml  # noqa: E402
+from ship_base.config import read_yaml  # noqa: E402
 from ship_sim.cruise.hull import HullParams  # noqa: E402
-from ship_bridge.config import load  # noqa: E402
+from ship_base.config import load  # noqa: E402
 from ship_sim.cruise.hydro import DOFS, FORMAT_VERSION, save_database  # noqa: E402
 
 # Capytaine axes: x forward, y to port, z up. NED body axes: y to starboard, z down. The map

@@ -12,7 +12,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # runs from a clone without install too
 
-from ship_bridge import rosenv  # noqa: E402
+from ship_msgs import rosenv  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))  # runs from a clone without install too
 
-from ship_bridge import rosenv  # noqa: E402
+from ship_msgs import rosenv  # noqa: E402
 
 
 def _rate(text: str) -> float:

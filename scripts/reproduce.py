@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Reproduce the papers' results: ``python scripts/reproduce.py {autopilot,plant,roll,bridge} [options]``.
 
-- ``autopilot``: paper 1's table and Figs. 3-4 (RCGA-tuned PD autopilot), :mod:`ship_autopilot.reproduce`.
-- ``plant``: paper 2's cruise ship: hydrodynamics, free decay, RAO, actuator steps, :mod:`ship_sim.cruise.reproduce`.
-- ``roll``: paper 2's Tables 3-5 and Figs. 11-22 (LQR / FW-LQR), :mod:`roll_stabilizer.reproduce`.
-- ``bridge``: autopilot and stabilizer together through the real node graph, :mod:`ship_bridge.reproduce_bridge`.
+- ``autopilot``: paper 1's table and Figs. 3-4 (RCGA-tuned PD autopilot), :mod:`ship_bridge.reproduce.autopilot`.
+- ``plant``: paper 2's cruise ship: hydrodynamics, free decay, RAO, actuator steps, :mod:`ship_bridge.reproduce.plant`.
+- ``roll``: paper 2's Tables 3-5 and Figs. 11-22 (LQR / FW-LQR), :mod:`ship_bridge.reproduce.roll`.
+- ``bridge``: autopilot and stabilizer together through the real node graph, :mod:`ship_bridge.reproduce.bridge`.
 
 Each command has ``--help``.
 """
@@ -21,10 +21,10 @@ import importlib
 
 #: Subcommand -> module whose ``main(argv)`` runs it.
 COMMANDS = {
-    "autopilot": "ship_autopilot.reproduce",
-    "plant": "ship_sim.cruise.reproduce",
-    "roll": "roll_stabilizer.reproduce",
-    "bridge": "ship_bridge.reproduce_bridge",
+    "autopilot": "ship_bridge.reproduce.autopilot",
+    "plant": "ship_bridge.reproduce.plant",
+    "roll": "ship_bridge.reproduce.roll",
+    "bridge": "ship_bridge.reproduce.bridge",
 }
 
 
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
         print(f"usage: reproduce.py {{{','.join(COMMANDS)}}} [options]  (each command has --help)", file=sys.stderr)
         return 0 if argv and argv[0] in ("-h", "--help") else 2
-    from ship_bridge import rosenv
+    from ship_msgs import rosenv
 
     rosenv.configure()
     return importlib.import_module(COMMANDS[argv[0]]).main(argv[1:])

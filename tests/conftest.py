@@ -11,11 +11,25 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
-from ship_bridge import rosenv  # noqa: E402
+from ship_msgs import rosenv  # noqa: E402
 
 # A domain of our own, so tests never hear a user's graph (or a parallel test run) on this host.
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 30))
 rosenv.configure()
+
+
+#: Fixtures that run the real graph through bringup: a test that uses one is a graph test.
+GRAPH_FIXTURES = {"scenario_run", "lockstep_log", "bridge_run"}
+
+
+def pytest_collection_modifyitems(items):
+    """Mark graph tests (they start processes: seconds each) and in-process ROS tests, so ``-m "not graph"`` runs the rest."""
+    for item in items:
+        names = set(getattr(item, "fixturenames", ()))
+        if names & GRAPH_FIXTURES and not item.get_closest_marker("graph"):
+            item.add_marker(pytest.mark.graph)
+        elif "ros_context" in names and not item.get_closest_marker("graph"):
+            item.add_marker(pytest.mark.ros)
 
 
 @pytest.fixture

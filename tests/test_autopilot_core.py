@@ -11,7 +11,8 @@ import pytest
 from ship_autopilot.closed_loop import simulate
 from ship_autopilot.metrics import energy_loss_index, step_metrics
 from ship_autopilot.pd import load_gains, pd_rudder_command
-from ship_bridge.config import ConfigError, wrap_to_pi
+from ship_base.config import ConfigError
+from ship_base.units import wrap_to_pi
 from ship_sim.ore_carrier import EnergyLossCoefficients
 
 COEFFS = EnergyLossCoefficients(a_vv=0.0282, a_rr=0.8290, a_dd=0.1316)

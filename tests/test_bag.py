@@ -31,7 +31,7 @@ def _cdr():
 
     def state(ns, names, position, velocity):
         msg = ts.types["sensor_msgs/msg/JointState"](
-            header=Header(stamp=stamp(ns), frame_id="base_link"), name=names, position=np.asarray(position, float),
+            header=Header(stamp=stamp(ns), frame_id="base_link_frd"), name=names, position=np.asarray(position, float),
             velocity=np.asarray(velocity, float), effort=np.zeros(0),
         )
         return ts.serialize_cdr(msg, T.STATE.type_name)

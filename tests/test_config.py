@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 
 import pytest
-import yaml
 
-from ship_bridge.config import ConfigError, load, load_file, resolve
-from ship_bridge.scenario import load_scenario
+from ship_base.config import ConfigError, load, load_file
+from ship_sim.scenario import load_scenario
 from ship_sim.ore_carrier import OreCarrierParams, SteeringGear
-from ship_sim.vessel import load_vessel
+from ship_sim.vessel import read_vessel_file, load_vessel
 
 GOOD_GEAR = {"time_constant_s": 2.5, "rate_limit_deg_s": 3.0, "backlash_deg": 1.0, "angle_limit_deg": 35.0}
 
@@ -51,8 +50,7 @@ def test_nan_is_rejected():
 
 
 def test_cross_field_check_on_nomoto_time_constants(tmp_path):
-    data = yaml.safe_load(resolve("ore_carrier", "vessels").read_text())
-    data.pop("model")
+    _, _, _, data = read_vessel_file("ore_carrier")
     data["nomoto"]["T2"] = 10.0
     with pytest.raises(ConfigError, match="expected T2 < T1"):
         load(OreCarrierParams, data, "v")

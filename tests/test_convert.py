@@ -10,7 +10,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from ship_bridge.recorder import cdr_stamp_ns
+from ship_bridge.recorder import stamp_and_frame
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 
@@ -29,7 +29,38 @@ def test_joint_state_round_trip_through_cdr():
     ns, joints = C.read_joint_state(back, required=("yaw",))
     assert ns == 1_500_000_000
     assert joints["roll"] == (pos[1], vel[1])
-    assert cdr_stamp_ns(serialize_message(msg)) == 1_500_000_000
+    assert stamp_and_frame(serialize_message(msg)) == (1, 500_000_000, T.BODY_FRAME.encode())
+    assert stamp_and_frame(b"\x00\x01\x00\x00") == (-1, 0, b"")  # too short to hold a header: no stamp
+
+
+def test_raw_bytes_are_checked_as_the_message_objects_are():
+    data = C.joint_state_bytes(2_000_000_000, T.graph_frame("g1"), ["yaw", "rudder"], [0.1, 0.2], [0.3, 0.4])
+    assert C.parse_joint_state(data, required=("yaw",)) == (2_000_000_000, "g1/base_link_frd", {"yaw": (0.1, 0.3), "rudder": (0.2, 0.4)})
+    assert C.parse_command(C.joint_state_bytes(7, "f", ["rudder"], [0.3]), ("rudder",)) == (7, "f", {"rudder": 0.3})
+    with pytest.raises(C.InvalidMessage, match="non-finite"):
+        C.parse_joint_state(C.joint_state_bytes(0, "f", ["yaw"], [float("nan")]))
+    with pytest.raises(C.InvalidMessage, match="refused unread"):
+        C.parse_joint_state(C.joint_state_bytes(0, "f", [f"j{i}" for i in range(1000)], [0.0] * 1000))
+    with pytest.raises(C.InvalidMessage, match=r"more than the contract's 16"):
+        C.parse_joint_state(C.joint_state_bytes(0, "f", [f"j{i}" for i in range(17)], [0.0] * 17))
+    assert C.parse_float64(C.degrees_bytes(math.pi, wrap=True)) == pytest.approx(180.0)
+
+
+@pytest.mark.parametrize("sec, nanosec", [(-1, 0), (0, 1_000_000_000), (-2_000_000_000, 5)])
+def test_invalid_stamps_are_refused(sec, nanosec):
+    msg = JointState(name=["yaw"], position=[0.0])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    with pytest.raises(C.InvalidMessage, match="is not a valid sim time"):
+        C.read_joint_state(msg)
+
+
+def test_error_texts_stay_short_whatever_the_message():
+    msg = JointState(name=["yaw"] * 3, position=[0.0] * 3)
+    with pytest.raises(C.InvalidMessage) as err:
+        C.read_joint_state(JointState(name=[f"joint_{i}" for i in range(12)], position=[1.0] * 13))
+    assert len(str(err.value)) < 3 * C.MAX_TEXT
+    with pytest.raises(C.InvalidMessage, match="duplicates"):
+        C.read_joint_state(msg)
 
 
 def test_command_round_trip_and_limits():
@@ -83,11 +114,3 @@ def test_every_contract_topic_has_an_importable_type_and_documented_units():
     assert T.by_name("/ship/state") is T.STATE
     with pytest.raises(KeyError, match="no topic '/nope'"):
         T.by_name("/nope")
-
-
-def test_stamp_window():
-    C.check_stamp(5_000_000_000, 5_000_000_000, max_past=0.0, max_future=0.0)
-    with pytest.raises(C.InvalidMessage, match=r"2\.000 s in the future of sim time 5\.000 s \(limit 1 s\)"):
-        C.check_stamp(7_000_000_000, 5_000_000_000, max_past=10.0, max_future=1.0)
-    with pytest.raises(C.InvalidMessage, match=r"0\.100 s in the past of sim time 5\.000 s \(limit 0 s\)"):
-        C.check_stamp(4_900_000_000, 5_000_000_000, max_past=0.0, max_future=60.0)

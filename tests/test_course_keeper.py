@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ship_bridge.course_keeper import NS, CourseKeeper, same_angle
+from ship_base.units import NS, same_angle
+from ship_sim.course_keeper import CourseKeeper
 
 D = math.radians
 

@@ -9,19 +9,21 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from ship_bridge.config import ConfigError, load, read_yaml, resolve
+from ship_base.config import ConfigError, load
 from ship_sim.cruise.hydro import FrequencyRangeError, HydroDatabaseError, load_database
-from ship_sim.cruise.model import CruiseShipParams, build_model, linear_model
+from ship_sim.cruise.model import build_model, linear_model
+from ship_sim.cruise.params import CruiseShipParams
 from ship_sim.cruise.vessel import build_cruise_ship
-from ship_sim.cruise.waves import WavesConfig, encounter_frequency, ittc_spectrum, ittc_tail_fraction, realise
+from ship_sim.vessel import read_vessel_file
+from ship_sim.cruise.params import WavesConfig
+from ship_sim.cruise.waves import encounter_frequency, ittc_spectrum, ittc_tail_fraction, realise
 
 DEG = math.pi / 180.0
 
 
 @pytest.fixture(scope="module")
 def data():
-    d = read_yaml(resolve("cruise_ship", "vessels"))
-    d.pop("model")
+    _, _, _, d = read_vessel_file("cruise_ship")
     return d
 
 
@@ -90,7 +92,7 @@ def test_database_other_hull(data, tmp_path):
     other = copy.deepcopy(data)
     other["hull"]["beam_m"] = 32.0
     with pytest.raises(HydroDatabaseError, match="computed for hull .* but the vessel's hull is"):
-        build_cruise_ship(other, "other.yaml", seed=0)
+        build_cruise_ship(load(CruiseShipParams, other, "other.yaml"), seed=0)
 
 
 def test_database_not_a_database(tmp_path):

@@ -9,8 +9,8 @@ import pytest
 
 from ship_sim.cruise import fins, pods
 from ship_sim.cruise.model import ALPHA, DELTA, PHI, PSI, PlantInput, linear_model, rao, simulate
-from ship_sim.cruise.vessel import load_cruise_ship
-from ship_sim.cruise.waves import WavesConfig
+from ship_sim.vessel import load_cruise_ship
+from ship_sim.cruise.params import WavesConfig
 
 DEG = math.pi / 180.0
 

@@ -7,26 +7,23 @@ between topics depends on which DDS reader thread delivers first and is not part
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import textwrap
 from collections import defaultdict
 from pathlib import Path
 
+import pytest
+
 from ship_bridge.bag import load_log
+from ship_bridge.run import run_scenario
 from ship_msgs import topics as T
 
-REPO = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.graph
+
 DURATION = 20.0
 
 
 def _run(tmp: Path, scenario: Path, tag: str) -> Path:
-    summary = tmp / f"{tag}.json"
-    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "bringup.py"), "--scenario", str(scenario),
-                           "--log-dir", str(tmp / tag), "--summary-json", str(summary)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    s = json.loads(summary.read_text())
+    s = run_scenario(scenario, log_dir=tmp / tag, timeout=120).check().summary
     # a timeout holds the last command and would legitimately change the run: rule it out first
     assert s["plant"]["controller_timeouts"] == {"autopilot": 0} and s["plant"]["rejected_commands"] == 0
     return Path(s["log"])

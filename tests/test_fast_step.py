@@ -17,8 +17,8 @@ from ship_sim import ore_carrier as oc
 from ship_sim.cruise import pods
 from ship_sim.cruise.model import ALPHA, DELTA, DELTA_DOT, N_BASE, PHI, PSI, PlantInput, V, R, Y, derivatives
 from ship_sim.cruise.period_map import FastStep, WaveStages, linear_split
-from ship_sim.cruise.vessel import load_cruise_ship
-from ship_sim.cruise.waves import WavesConfig
+from ship_sim.vessel import load_cruise_ship
+from ship_sim.cruise.params import WavesConfig
 
 DEG = math.pi / 180.0
 

@@ -27,28 +27,19 @@ import numpy as np
 import pytest
 
 from ship_bridge.bag import read_messages
+from ship_bridge.run import LiveGraph, children_of
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 
 REPO = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(REPO / "scripts" / "bringup.py")]
+graph = pytest.mark.graph
 
 
 def _scenario(tmp_path: Path, body: str, name: str = "fault") -> Path:
     path = tmp_path / f"{name}.yaml"
     path.write_text(textwrap.dedent(body))
     return path
-
-
-def _children(pid: int) -> dict[str, int]:
-    """Child pids of bringup by role (from their command lines)."""
-    out = {}
-    for line in subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(pid)], capture_output=True, text=True).stdout.splitlines():
-        child, args = line.strip().split(None, 1)
-        for role, module in (("plant", "ship_sim.node"), ("autopilot", "ship_autopilot.node"), ("recorder", "ship_bridge.recorder")):
-            if module in args:
-                out[role] = int(child)
-    return out
 
 
 def _wait_for(cond, timeout: float, what: str):
@@ -124,6 +115,7 @@ INJECTOR = textwrap.dedent("""
 """)
 
 
+@graph
 def test_garbage_burst_is_rejected_with_alarms_and_the_course_kept(tmp_path):
     """Expected: every bad value rejected (alarm rejected_input from autopilot and plant), set course stays 030,
     heading within the 10 deg off-heading limit throughout and no off-heading alarm."""
@@ -135,13 +127,12 @@ def test_garbage_burst_is_rejected_with_alarms_and_the_course_kept(tmp_path):
         setpoints: [{time_s: 0.0, course_deg: 30.0}]
         yaw_disturbance: {std_deg_s: 0.02, correlation_time_s: 10.0}
     """)
-    graph = subprocess.Popen([*BRINGUP, "--scenario", str(scenario), "--live", "--rtf", "20", "--log-dir", str(tmp_path / "logs"),
-                              "--summary-json", str(tmp_path / "s.json")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    live = LiveGraph(log_dir=tmp_path / "logs", scenario=scenario, rtf=20).start()
     vandal = subprocess.run([sys.executable, "-c", INJECTOR, "1.0", "burst"], timeout=60, capture_output=True, text=True)
-    out, _ = graph.communicate(timeout=60)
+    result = live.wait(timeout=60)
     assert vandal.returncode == 0, vandal.stderr
-    assert graph.returncode == 0, out
-    summary = json.loads((tmp_path / "s.json").read_text())
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = result.summary
     log = summary["log"]
     assert summary["plant"]["rejected_commands"] == 5
     names = {name for _, name, level in _alarms(log) if level > 0}
@@ -154,28 +145,27 @@ def test_garbage_burst_is_rejected_with_alarms_and_the_course_kept(tmp_path):
     assert error.max() < 10.0 and error[-100:].max() < 1.0
 
 
+@graph
 def test_setpoint_flood_neither_stalls_the_graph_nor_grows_memory(tmp_path):
     """Expected: two 5 s floods of 1 kHz setpoints; the live plant keeps stepping (>= 50 % of the sim
     time it should cover: a stall, not a loaded machine, fails this) and, once warmed up by the first flood, no node's resident memory grows by 5 MB in the second."""
-    graph = subprocess.Popen([*BRINGUP, "--rtf", "5", "--log-dir", str(tmp_path / "logs"), "--summary-json", str(tmp_path / "s.json")],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    graph = LiveGraph(log_dir=tmp_path / "logs", rtf=5).start()
     try:
-        pids = _wait_for(lambda: len(_children(graph.pid)) == 3 and _children(graph.pid), 30, "the graph")
+        pids = _wait_for(lambda: len(graph.children()) == 3 and graph.children(), 30, "the graph")
         rss = lambda: {r: int(next(l.split()[1] for l in open(f"/proc/{p}/status") if l.startswith("VmRSS"))) for r, p in pids.items()}  # noqa: E731, E741
         flood = [sys.executable, "-c", INJECTOR, "0.2", "flood", "5.0", "45.0"]
         first = int(subprocess.run(flood, capture_output=True, text=True, timeout=60).stdout.strip() or 0)
         warm = rss()
         second = int(subprocess.run(flood, capture_output=True, text=True, timeout=60).stdout.strip() or 0)
         after = rss()
-        graph.send_signal(signal.SIGINT)
-        out, _ = graph.communicate(timeout=30)
+        result = graph.stop(timeout=30)
     finally:
-        if graph.poll() is None:
-            graph.kill()
+        if graph.proc.poll() is None:
+            graph.proc.kill()
     assert first > 4000 and second > 4000, (first, second)  # ~1 kHz for 5 s each
     growth = {r: after[r] - warm[r] for r in after}
     assert max(growth.values()) < 5_000, f"resident memory grew during the second flood (kB): {growth}"
-    plant = json.loads((tmp_path / "s.json").read_text())["plant"]
+    plant = result.summary["plant"]
     assert plant["sim_time_s"] >= 0.5 * 5 * plant["wall_time_s"], plant  # a stall, not a slow machine, fails this
 
 
@@ -212,21 +202,20 @@ def _killed_autopilot_run(tmp_path: Path, restart: bool, ros_context):
         initial_heading_deg: 0.0
         setpoints: [{time_s: 0.0, course_deg: 0.0}, {time_s: 30.0, course_deg: 20.0}]
     """)
-    args = [*BRINGUP, "--scenario", str(scenario), "--live", "--rtf", "40", "--log-dir", str(tmp_path / "logs"),
-            "--summary-json", str(tmp_path / "s.json")] + (["--restart"] if restart else [])
     clock = SimClock(ros_context)
-    graph = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    graph = LiveGraph(log_dir=tmp_path / "logs", scenario=scenario, rtf=40, restart=restart).start()
     try:
         clock.wait_until(60.0)  # the turn to 020 under way
-        os.kill(_children(graph.pid)["autopilot"], signal.SIGKILL)
-        out, _ = graph.communicate(timeout=60)
+        os.kill(graph.children()["autopilot"], signal.SIGKILL)
+        result = graph.wait(timeout=60)
     finally:
-        if graph.poll() is None:
-            graph.kill()
+        if graph.proc.poll() is None:
+            graph.proc.kill()
         clock.close()
-    return graph.returncode, out, json.loads((tmp_path / "s.json").read_text())
+    return result.returncode, result.stdout + result.stderr, result.summary
 
 
+@graph
 def test_killed_autopilot_raises_alarms_and_the_rudder_goes_midships(tmp_path, ros_context):
     """Expected: bringup reports the death; the plant raises command_timeout within command_hold (5 s sim) of
     the last command and returns the rudder to midships (within the 1 deg backlash); the run exits 1."""
@@ -237,13 +226,14 @@ def test_killed_autopilot_raises_alarms_and_the_rudder_goes_midships(tmp_path, r
     log = summary["log"]
     commands = [C.stamp_ns(m.header.stamp) * 1e-9 for _, _, m in read_messages(log, [T.RUDDER_COMMAND.name])]
     last_command = commands[-1]
-    timeouts = [t for t, name, level in _alarms(log) if name == "plant/command_timeout" and level == 2]
+    timeouts = [t for t, name, level in _alarms(log) if name == "plant/command_timeout/autopilot" and level == 2]
     assert timeouts and last_command < timeouts[0] <= last_command + 5.0 + 0.2
     t, joints = _states(log)
     after = t > timeouts[0] + 30.0  # servo and backlash settled
     assert after.any() and np.max(np.abs(np.degrees(joints["rudder"][after]))) <= 0.55  # half the backlash + the servo tail
 
 
+@graph
 def test_restarted_autopilot_picks_up_the_course_in_force(tmp_path, ros_context):
     """Expected: with --restart bringup starts a new autopilot, which gets the course in force (020) from the
     plant and brings the ship onto it; the command timeout clears."""
@@ -256,6 +246,7 @@ def test_restarted_autopilot_picks_up_the_course_in_force(tmp_path, ros_context)
     assert abs(math.degrees(joints["yaw"][-1]) - 20.0) < 1.0
 
 
+@graph
 def test_ctrl_c_mid_run_leaves_a_complete_log_and_nothing_behind(tmp_path, ros_context):
     """Expected: SIGINT at any moment: exit 0, every child gone, no new DDS shared-memory segment left, the MCAP
     complete (summary and footer) and ending within one chunk (here < 1 s of sim time) of the stop."""
@@ -265,7 +256,7 @@ def test_ctrl_c_mid_run_leaves_a_complete_log_and_nothing_behind(tmp_path, ros_c
     clock = SimClock(ros_context)
     try:
         clock.wait_until(100.0)  # mid-run: the scenario lasts 2000 s
-        pids = _children(graph.pid)
+        pids = children_of(graph.pid)
         graph.send_signal(signal.SIGINT)
         out, _ = graph.communicate(timeout=30)
     finally:

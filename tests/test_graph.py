@@ -6,10 +6,8 @@ These start ``scripts/bringup.py`` as a user would. The ROS domain is private to
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import textwrap
@@ -20,38 +18,23 @@ import numpy as np
 import pytest
 
 from ship_bridge.bag import read_messages
+from ship_bridge.run import LiveGraph, run_scenario
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 
-REPO = Path(__file__).resolve().parents[1]
-BRINGUP = [sys.executable, str(REPO / "scripts" / "bringup.py")]
+pytestmark = pytest.mark.graph
+
 DURATION = 240.0
-
-
-def _children_of(pid: int) -> list[int]:
-    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True).stdout
-    return [int(p) for p in out.split()]
 
 
 @pytest.fixture(scope="module")
 def scenario_run(tmp_path_factory):
     """One lockstep scenario run through bringup, shared by the tests that read its log."""
     tmp = tmp_path_factory.mktemp("graph")
-    scenario = tmp / "short_turn.yaml"
-    scenario.write_text(textwrap.dedent(f"""
-        vessel: ore_carrier
-        duration_s: {DURATION}
-        seed: 3
-        initial_heading_deg: 350.0
-        setpoints:
-          - {{time_s: 0.0, course_deg: 20.0}}
-        yaw_disturbance: {{std_deg_s: 0.02, correlation_time_s: 10.0}}
-    """))
-    summary = tmp / "summary.json"
-    proc = subprocess.run([*BRINGUP, "--scenario", str(scenario), "--log-dir", str(tmp / "logs"), "--summary-json", str(summary)],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return json.loads(summary.read_text()), proc.stdout
+    scenario = {"vessel": "ore_carrier", "duration_s": DURATION, "seed": 3, "initial_heading_deg": 350.0, "name": "short_turn",
+                "setpoints": [{"time_s": 0.0, "course_deg": 20.0}], "yaw_disturbance": {"std_deg_s": 0.02, "correlation_time_s": 10.0}}
+    result = run_scenario(scenario, log_dir=tmp / "logs", timeout=120).check()
+    return result.summary, result.stdout
 
 
 def test_scenario_summary(scenario_run):
@@ -94,13 +77,12 @@ def test_replayed_sensor_messages_give_the_recorded_commands_exactly(scenario_ru
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64
 
-    from ship_autopilot.node import AutopilotNode
-    from ship_autopilot.pd import load_gains
-    from ship_sim.vessel import load_vessel
+    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_sim.scenario import load_run
 
     log = Path(scenario_run[0]["log"])
-    vessel = load_vessel("ore_carrier")
-    ap = AutopilotNode(load_gains("default"), vessel.steering_joint, vessel.steering_limit, context=ros_context)
+    core, _ = load_autopilot("default", "default", math.radians(35), 0.1)
+    ap = AutopilotNode(core, "rudder", load_run(log / "run.yaml").graph_id, context=ros_context)
     probe = Node("replay", context=ros_context)
     commands: list[JointState] = []
     courses: list[float] = []
@@ -127,7 +109,7 @@ def test_replayed_sensor_messages_give_the_recorded_commands_exactly(scenario_ru
             spin_until(lambda: len(courses) > n)
         else:
             n = len(commands)
-            pubs[topic].publish(C.joint_state(C.stamp_ns(msg.header.stamp), msg.name, msg.position, msg.velocity))
+            pubs[topic].publish(C.joint_state(C.stamp_ns(msg.header.stamp), msg.name, msg.position, msg.velocity, frame=msg.header.frame_id))
             spin_until(lambda: len(commands) > n)
     recorded = [m.position[0] for _, _, m in read_messages(log, [T.RUDDER_COMMAND.name])]
     replayed = [m.position[0] for m in commands]
@@ -160,8 +142,7 @@ def test_live_graph_follows_a_setpoint_from_another_process_and_stops_cleanly_on
     from rclpy.node import Node
     from std_msgs.msg import Float64
 
-    graph = subprocess.Popen([*BRINGUP, "--rtf", "20", "--log-dir", str(tmp_path / "logs"), "--summary-json", str(tmp_path / "s.json")],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    graph = LiveGraph(log_dir=tmp_path / "logs", rtf=20).start()
     try:
         watcher = Node("watcher", context=ros_context)
         headings: list[float] = []
@@ -173,24 +154,22 @@ def test_live_graph_follows_a_setpoint_from_another_process_and_stops_cleanly_on
         # 40 deg at 20x real time: the ore carrier needs ~250 s of sim time, ~13 s of wall time.
         end = time.monotonic() + 60
         settled = lambda: len(headings) > 20 and all(abs(h - 40.0) < 1.0 for h in headings[-20:])  # 20 sim s at 1 Hz  # noqa: E731
-        while not settled() and time.monotonic() < end and graph.poll() is None:
+        while not settled() and time.monotonic() < end and graph.proc.poll() is None:
             ex.spin_once(timeout_sec=0.05)
         assert settled(), f"heading did not settle on 40 deg; last {headings[-5:] if headings else 'none'}"
-        children = _children_of(graph.pid)
-        assert len(children) == 3  # plant, autopilot, recorder
-        graph.send_signal(signal.SIGINT)
-        out, _ = graph.communicate(timeout=20)
+        children = graph.children()
+        assert set(children) == {"plant", "autopilot", "recorder"}
+        result = graph.stop(timeout=20)
+        ex.shutdown()
+        watcher.destroy_node()
     finally:
-        if graph.poll() is None:
-            graph.kill()
-    assert graph.returncode == 0, out
-    assert "stopped by SIGINT" in out
-    for pid in children:
+        if graph.proc.poll() is None:
+            graph.proc.kill()
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopped by SIGINT" in result.stdout
+    for pid in children.values():
         assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
-    summary = json.loads((tmp_path / "s.json").read_text())
-    setpoints = [m.data for _, _, m in read_messages(summary["log"], [T.COURSE_SETPOINT.name])]
+    setpoints = [m.data for _, _, m in read_messages(result.summary["log"], [T.COURSE_SETPOINT.name])]
     # the user's order, and at most a few re-sends of it by the plant's console if the autopilot's
     # reader had not matched the helper's writer yet (a volatile reader at start-up); never another course
     assert setpoints[0] == 40.0 and set(setpoints) == {40.0} and len(setpoints) <= 3, setpoints
-    ex.shutdown()
-    watcher.destroy_node()

@@ -39,13 +39,14 @@ def _cdr_serializers():
 
     def state(ns, k):
         msg = ts.types["sensor_msgs/msg/JointState"](
-            header=Header(stamp=stamp(ns), frame_id="base_link"), name=["yaw", "rudder"],
+            header=Header(stamp=stamp(ns), frame_id=T.BODY_FRAME), name=["yaw", "rudder"],
             position=np.array([0.001 * k, 0.0]), velocity=np.array([1e-4, 0.0]), effort=np.zeros(0))
         return bytes(ts.serialize_cdr(msg, T.STATE.type_name))
 
     return clock, state
 
 
+@pytest.mark.graph
 def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference, reference_step, reference_trajectory
-from ship_bridge.config import ConfigError, load
+from ship_base.config import ConfigError, load
 
 REF = TurnRateReference(max_rate=60 * DEG_PER_MIN, time_constant=20.0)
 

@@ -3,11 +3,8 @@ timed replay delivers the recorded bytes; bad logs are refused with errors that 
 
 from __future__ import annotations
 
-import json
 import math
 import shutil
-import subprocess
-import sys
 import textwrap
 import time
 from pathlib import Path
@@ -17,9 +14,9 @@ import yaml
 
 from ship_bridge.bag import LogError, mcap_file, read_raw
 from ship_bridge.replay import Handshake, Match, ReplayOptions, Replayer, open_for_replay
+from ship_bridge.run import run_scenario
 from ship_msgs import topics as T
 
-REPO = Path(__file__).resolve().parents[1]
 DURATION = 30.0
 
 
@@ -38,11 +35,7 @@ def lockstep_log(tmp_path_factory) -> Path:
           - {{time_s: 15.0, course_deg: 5.0}}
         yaw_disturbance: {{std_deg_s: 0.05, correlation_time_s: 10.0}}
     """))
-    summary = tmp / "summary.json"
-    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "bringup.py"), "--scenario", str(scenario),
-                           "--log-dir", str(tmp / "logs"), "--summary-json", str(summary)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    s = json.loads(summary.read_text())
+    s = run_scenario(scenario, log_dir=tmp / "logs", timeout=120).check().summary
     assert s["plant"]["controller_timeouts"] == {"autopilot": 0}
     return Path(s["log"])
 
@@ -58,12 +51,11 @@ def _spin_setup(ros_context, *nodes):
 
 def test_fresh_autopilot_reproduces_the_recorded_commands_byte_for_byte(lockstep_log, ros_context):
     """Tolerance zero: the autopilot sees the very bytes it saw in the run, so its answers must be the same bytes."""
-    from ship_autopilot.node import AutopilotNode
-    from ship_autopilot.pd import load_gains
-    from ship_sim.vessel import load_vessel
+    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_sim.scenario import load_run
 
-    vessel = load_vessel("ore_carrier")
-    ap = AutopilotNode(load_gains("default"), vessel.steering_joint, vessel.steering_limit, context=ros_context)
+    core, _ = load_autopilot("default", "default", math.radians(35), 0.1)
+    ap = AutopilotNode(core, "rudder", load_run(lockstep_log / "run.yaml").graph_id, context=ros_context)
     options = ReplayOptions(
         topics=(T.STATE.name, T.COURSE_SETPOINT.name), rate=math.inf,
         handshakes=(Handshake(T.STATE.name, T.RUDDER_COMMAND.name), Handshake(T.COURSE_SETPOINT.name, T.SET_COURSE.name, Match.NEXT)),

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ship_bridge.reproduce_bridge import roll_rms, split_heel
+from ship_bridge.reproduce.bridge import roll_rms, split_heel
 
 
 def test_split_heel_separates_a_turning_heel_from_wave_roll():
@@ -39,8 +39,8 @@ def test_roll_rms_in_degrees_over_a_window():
 def test_the_bridge_turn_needs_more_fin_than_the_fins_have():
     import yaml
 
-    from ship_bridge.config import resolve
-    from ship_bridge.reproduce_bridge import turn_budget
+    from ship_base.config import resolve
+    from ship_bridge.reproduce.bridge import turn_budget
 
     b = turn_budget(yaml.safe_load(resolve("cruise_bridge_ss5", "scenarios").read_text()))
     assert b["rate_deg_min"] == pytest.approx(20.0)

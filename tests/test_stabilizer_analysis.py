@@ -8,11 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from roll_stabilizer import reproduce as rp
+from ship_bridge.reproduce import roll as rp
 from roll_stabilizer.analysis import closed_loop_matrix, closed_loop_poles, closed_loop_rao, controller_response, spectral_rms
 from roll_stabilizer.config import DesignMethod, load_stabilizer_config
 from ship_sim.cruise.model import linear_model, rao
-from ship_sim.cruise.waves import WavesConfig, ittc_spectrum
+from ship_sim.cruise.params import WavesConfig
+from ship_sim.cruise.waves import ittc_spectrum
 
 BASE = load_stabilizer_config("default")
 BEAM = math.pi / 2
@@ -215,6 +216,8 @@ def _hold(ship, u, steps=8000):
 
 def test_steady_turn_matches_the_time_domain_plant():
     from roll_stabilizer.analysis import steady_turn
+    from ship_base.config import load
+    from ship_sim.cruise.params import CruiseShipParams
     from ship_sim.cruise.vessel import build_cruise_ship
 
     ship = rp.build_ship(23.0, None, 0)
@@ -227,7 +230,7 @@ def test_steady_turn_matches_the_time_domain_plant():
     # with fins free to go to 40 deg, fin_to_hold and pod_upright turn the ship upright at the same rate
     data, where = rp._vessel_data(None)
     data["fins"] = {**data["fins"], "angle_limit_deg": 40.0}
-    wide = build_cruise_ship(data, where, 0, None, speed_kn=23.0)
+    wide = build_cruise_ship(load(CruiseShipParams, {**data, "speed_kn": 23.0}, where), 0, None)
     assert turn["fin_to_hold"] > math.radians(20.0)  # more than the paper's fins can give
     x = _hold(wide, [turn["fin_to_hold"], turn["pod_upright"]])
     assert math.degrees(x[2]) * 60.0 == pytest.approx(20.0, rel=0.02)

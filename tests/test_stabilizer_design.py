@@ -33,7 +33,7 @@ from roll_stabilizer.design import (
     output_weight,
 )
 from roll_stabilizer.stabilizer import design_stabilizer
-from ship_bridge.config import ConfigError, load
+from ship_base.config import ConfigError, load
 from ship_sim.integrate import rk4_substeps
 
 # --------------------------------------------------------------------------------------------
@@ -425,7 +425,7 @@ def test_heading_weight_scales_the_psi_output_weight():
 
 
 def test_reproduce_metrics_against_closed_forms():
-    from roll_stabilizer.reproduce import Trace, amplitude, reduction, rms
+    from ship_bridge.reproduce.roll import Trace, amplitude, reduction, rms
 
     t = np.arange(0.0, 400.0, 0.1)
     roll = np.where(t < 200.0, 0.1, 0.025) * np.sin(0.3 * t)
@@ -441,7 +441,7 @@ def test_reproduce_metrics_against_closed_forms():
 
 
 def _cruise_family(speed_kn: float):
-    cruise = pytest.importorskip("ship_sim.cruise.vessel")
+    cruise = pytest.importorskip("ship_sim.vessel")
     from ship_sim.cruise.model import linear_model
 
     m = cruise.load_model(speed_kn)

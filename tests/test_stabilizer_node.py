@@ -7,11 +7,7 @@ autopilot to the recorded commands, bit for bit.
 
 from __future__ import annotations
 
-import json
 import math
-import subprocess
-import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -20,17 +16,18 @@ import pytest
 
 from roll_stabilizer.config import load_stabilizer_config
 from roll_stabilizer.controller import step
+from roll_stabilizer.core import StabilizerCore
 from roll_stabilizer.node import StabilizerNode
 from roll_stabilizer.sharing import PodShareModel, stabilizer_state
 from roll_stabilizer.stabilizer import design_stabilizer, plant_family
 from ship_bridge.bag import read_messages, read_raw
 from ship_bridge.replay import Handshake, Match, ReplayOptions, Replayer
+from ship_bridge.run import run_scenario
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 from ship_sim.cruise import pods
 from ship_sim.vessel import VesselContext, load_vessel
 
-REPO = Path(__file__).resolve().parents[1]
 NAMES = ("sway", "roll", "yaw", "fin", "pod")
 
 
@@ -64,12 +61,40 @@ def test_stabilizer_state_leaves_the_heading_to_the_autopilot():
     assert held[4] == pytest.approx(math.radians(-20))  # the short way round
 
 
-def _rig(ros_context, controller, model, switch_on, hold=True):
+def _state(ns, roll=0.05, rate=0.02):
+    return C.read_joint_state(C.joint_state(ns, NAMES, [0.0, roll, 0.1, 0.0, 0.0], [0.1, rate, 0.001, 0.0, 0.0]))[1]
+
+
+def test_core_is_off_before_switch_on_then_commands_eq43(cruise):
+    vessel, controller, model = cruise
+    core = StabilizerCore(controller, model, switch_on_time=0.1, hold_heading=True)
+    assert list(core.state(0, _state(0))) == [0.0, 0.0]
+    u1 = core.state(100_000_000, _state(100_000_000))
+    xi = controller.initial_state()
+    _, xi = step(controller, xi, stabilizer_state(_state(0), None, np.zeros(2)), 0.1, active=False)
+    u, _ = step(controller, xi, stabilizer_state(_state(100_000_000), 0.1, np.zeros(2)), 0.1, active=True)
+    assert list(u1) == pytest.approx(list(u), abs=1e-15) and abs(u1[0]) > 0
+
+
+def test_invalid_state_and_missing_gain_command_zero_with_alarms(cruise):
+    vessel, controller, model = cruise
+    core = StabilizerCore(controller, model, switch_on_time=0.0)
+    assert list(core.invalid_state(0, "NaN roll")) == [0.0, 0.0] and core.panel.is_active("rejected_input")
+    assert list(core.state(50, _state(50))) != [0.0, 0.0] and not core.panel.is_active("rejected_input")
+    assert list(core.state(10, _state(10))) == [0.0, 0.0] and core.rejected == 2  # older than the last state: refused
+    ungained = StabilizerCore(None, model, switch_on_time=0.0)
+    assert list(ungained.state(0, _state(0))) == [0.0, 0.0] and ungained.panel.is_active("no_valid_gains")
+
+
+@pytest.mark.ros
+def test_node_answers_its_graphs_states_with_the_cores_command(ros_context, cruise):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    node = StabilizerNode(controller, model, switch_on, hold_heading=hold, context=ros_context)
+    vessel, controller, model = cruise
+    node = StabilizerNode(StabilizerCore(controller, model, 0.0), "gtest", context=ros_context)
+    reference = StabilizerCore(controller, model, 0.0)
     probe = Node("probe", context=ros_context)
     got: list = []
     probe.create_subscription(JointState, T.STABILIZER_COMMAND.name, got.append, T.STABILIZER_COMMAND.qos.subscriber())
@@ -77,87 +102,34 @@ def _rig(ros_context, controller, model, switch_on, hold=True):
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(node.node)
     ex.add_node(probe)
-    end = time.monotonic() + 10
-    while not (pub.get_subscription_count() and node.pub_command.get_subscription_count()) and time.monotonic() < end:
-        ex.spin_once(timeout_sec=0.01)
-
-    def send(msg, n):
-        pub.publish(msg)
-        end = time.monotonic() + 5
-        while len(got) < n and time.monotonic() < end:
+    try:
+        end = time.monotonic() + 10
+        while not (pub.get_subscription_count() and node.pub_command.get_subscription_count()) and time.monotonic() < end:
             ex.spin_once(timeout_sec=0.01)
-        assert len(got) == n
-
-    def close():
+        for ns, frame in ((0, "gother/base_link_frd"), (0, "gtest/base_link_frd"), (100_000_000, "gtest/base_link_frd")):
+            pub.publish(C.joint_state(ns, NAMES, [0.0, 0.05, 0.1, 0.0, 0.0], [0.1, 0.02, 0.001, 0.0, 0.0], frame=frame))
+        end = time.monotonic() + 5
+        while len(got) < 2 and time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.01)
+        assert [C.stamp_ns(m.header.stamp) for m in got] == [0, 100_000_000] and node.foreign == 1
+        expected = [list(reference.state(ns, _state(ns))) for ns in (0, 100_000_000)]
+        assert [list(m.position) for m in got] == expected and list(got[0].name) == ["fin", "pod"]
+    finally:
         ex.shutdown()
         probe.destroy_node()
         node.node.destroy_node()
-
-    return node, got, send, close
-
-
-def _state(ns, roll=0.05, rate=0.02):
-    return C.joint_state(ns, NAMES, [0.0, roll, 0.1, 0.0, 0.0], [0.1, rate, 0.001, 0.0, 0.0])
-
-
-def test_node_is_off_before_switch_on_then_commands_eq43(ros_context, cruise):
-    vessel, controller, model = cruise
-    node, got, send, close = _rig(ros_context, controller, model, switch_on=0.1)
-    try:
-        send(_state(0), 1)
-        assert list(got[0].position) == [0.0, 0.0] and C.stamp_ns(got[0].header.stamp) == 0
-        send(_state(100_000_000), 2)
-        xi = controller.initial_state()
-        x0 = stabilizer_state(C.read_joint_state(_state(0))[1], None, np.zeros(2))
-        _, xi = step(controller, xi, x0, 0.1, active=False)
-        x1 = stabilizer_state(C.read_joint_state(_state(100_000_000))[1], 0.1, np.zeros(2))
-        u, _ = step(controller, xi, x1, 0.1, active=True)
-        assert list(got[1].position) == pytest.approx(list(u), abs=1e-15)
-        assert abs(got[1].position[0]) > 0 and C.stamp_ns(got[1].header.stamp) == 100_000_000
-    finally:
-        close()
-
-
-def test_invalid_state_and_missing_gain_command_zero_with_alarms(ros_context, cruise):
-    vessel, controller, model = cruise
-    node, got, send, close = _rig(ros_context, controller, model, switch_on=0.0)
-    try:
-        bad = _state(0)
-        bad.position[1] = float("nan")
-        send(bad, 1)
-        assert list(got[0].position) == [0.0, 0.0] and node.panel.is_active("rejected_input")
-    finally:
-        close()
-    node, got, send, close = _rig(ros_context, None, model, switch_on=0.0)
-    try:
-        send(_state(0), 1)
-        assert list(got[0].position) == [0.0, 0.0] and node.panel.is_active("no_valid_gains")
-    finally:
-        close()
 
 
 @pytest.fixture(scope="module")
 def bridge_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("bridge")
-    scenario = tmp / "bridge_short.yaml"
-    scenario.write_text(textwrap.dedent("""
-        vessel: cruise_ship
-        speed_kn: 23.0
-        duration_s: 120.0
-        seed: 1
-        setpoints: [{time_s: 0.0, course_deg: 0.0}, {time_s: 20.0, course_deg: 30.0}]
-        waves: {kind: irregular, significant_height_m: 3.25, modal_period_s: 16.0, direction_deg: 90.0}
-        controllers: [autopilot, stabilizer]
-        gains: cruise_pod
-        autopilot: cruise
-        stabilizer: bridge
-    """))
-    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "bringup.py"), "--scenario", str(scenario), "--log-dir", str(tmp / "logs"),
-                           "--summary-json", str(tmp / "s.json")], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return json.loads((tmp / "s.json").read_text())
+    scenario = {"vessel": "cruise_ship", "speed_kn": 23.0, "duration_s": 120.0, "seed": 1, "name": "bridge_short",
+                "setpoints": [{"time_s": 0.0, "course_deg": 0.0}, {"time_s": 20.0, "course_deg": 30.0}],
+                "waves": {"kind": "irregular", "significant_height_m": 3.25, "modal_period_s": 16.0, "direction_deg": 90.0}}
+    return run_scenario(scenario, log_dir=tmp / "logs", timeout=300).check().summary
 
 
+@pytest.mark.graph
 def test_bridge_log_holds_every_cruise_topic(bridge_run):
     from rosbags.highlevel import AnyReader
 
@@ -176,19 +148,20 @@ def test_bridge_log_holds_every_cruise_topic(bridge_run):
     assert 0.3 < np.std(waves) < 2.0  # Hs 3.25 m: std Hs/4 = 0.81 m
 
 
+@pytest.mark.graph
 def test_replay_into_fresh_stabilizer_and_autopilot_gives_the_recorded_commands(bridge_run, ros_context, cruise):
     """Tolerance zero, as for the autopilot alone: same inputs, same arithmetic, same bytes."""
-    from ship_autopilot.node import AutopilotNode
-    from ship_autopilot.pd import load_gains
-    from ship_autopilot.supervision import AutopilotConfig
-    from ship_bridge.config import load_file, resolve
     from rclpy.executors import SingleThreadedExecutor
+
+    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_sim.scenario import load_run
 
     vessel, controller, model = cruise
     log = Path(bridge_run["log"])
-    stab = StabilizerNode(controller, model, 0.0, hold_heading=False, context=ros_context)
-    ap = AutopilotNode(load_gains("cruise_pod"), vessel.steering_joint, vessel.steering_limit,
-                       load_file(AutopilotConfig, resolve("cruise", "autopilot")), vessel.sample_period, context=ros_context)
+    graph = load_run(log / "run.yaml").graph_id
+    stab = StabilizerNode(StabilizerCore(controller, model, 0.0, hold_heading=False), graph, context=ros_context)
+    core, _ = load_autopilot("cruise_pod", "cruise", vessel.steering_limit, vessel.sample_period)
+    ap = AutopilotNode(core, vessel.steering_joint, graph, context=ros_context)
     options = ReplayOptions(topics=(T.STATE.name, T.COURSE_SETPOINT.name), rate=math.inf,
                             handshakes=(Handshake(T.STATE.name, T.STABILIZER_COMMAND.name), Handshake(T.STATE.name, T.RUDDER_COMMAND.name),
                                         Handshake(T.COURSE_SETPOINT.name, T.SET_COURSE.name, Match.NEXT)))

@@ -1,6 +1,11 @@
 # The cruise ship of paper 2 (Lee, Lee, Rhee & Choi), sway-roll-yaw with fins and pods.
 # Choices where the paper is silent are explained in docs/cruise_ship.md.
 model: bem_cruise_ship
+bridge:                           # what sails with this ship unless a scenario says otherwise
+  controllers: [autopilot, stabilizer]
+  gains: cruise_pod               # the pods' PD (config/gains)
+  autopilot: cruise               # limited rate of turn (config/autopilot)
+  stabilizer: bridge              # FW-LQR on fins and pods, sharing the pods with the autopilot
 hull:
   length_m: 243.0                 # paper: Lpp ~ 243 m
   beam_m: 35.0                    # typical of 240-250 m cruise ships (B/L ~ 0.144)

@@ -3,6 +3,10 @@
 # L/U = 42.9 s, the time scale at which the paper's rise (~90 s) and settling (~210 s) times for a
 # 30 deg course change come out (see README, "Choices where the paper is silent").
 model: nomoto_ore_carrier
+bridge:            # what sails with this ship unless a scenario says otherwise (live runs, scenarios)
+  controllers: [autopilot]
+  gains: default             # RCGA energy-optimal PD for 5-90 deg course changes (config/gains)
+  autopilot: default         # setpoint stepped as in paper 1
 length_m: 300.0
 speed_m_s: 7.0
 nomoto:            # non-dimensional by L/U (Table 2)

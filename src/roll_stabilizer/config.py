@@ -14,7 +14,8 @@ from typing import Literal, Optional
 import numpy as np
 
 from roll_stabilizer.design import INPUT_ORDER, STATE_NAMES, Actuator, SecondOrderWeight
-from ship_bridge.config import DEG, ConfigError, load_file, resolve, setting
+from ship_base.config import ConfigError, load_file, resolve, setting
+from ship_base.units import DEG
 
 
 class DesignMethod(str, enum.Enum):

@@ -34,7 +34,7 @@ from typing import Optional
 import numpy as np
 import scipy.linalg
 
-from ship_bridge.config import wrap_to_pi
+from ship_base.units import wrap_to_pi
 
 
 @dataclass(frozen=True)

@@ -143,7 +143,7 @@ def step_metrics(
     ValueError
         If the change is zero, or fewer than two samples follow ``t0``.
     """
-    from ship_bridge.config import wrap_to_pi
+    from ship_base.units import wrap_to_pi
 
     change = float(wrap_to_pi(target - start))
     if abs(change) < 1e-9:

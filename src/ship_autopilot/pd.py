@@ -8,7 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from ship_bridge.config import ConfigError, load, read_yaml, resolve, setting, wrap_to_pi
+from ship_base.config import ConfigError, load, read_yaml, resolve, setting
+
+from ship_base.units import wrap_to_pi
 
 
 @dataclass(frozen=True)

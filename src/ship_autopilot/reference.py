@@ -23,7 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ship_bridge.config import DEG, setting
+from ship_base.config import setting
+
+from ship_base.units import DEG
 
 DEG_PER_MIN = DEG / 60.0
 

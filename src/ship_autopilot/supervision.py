@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ship_autopilot.reference import TurnRateReference
-from ship_bridge.alarms import AlarmName, AlarmPanel, Level
-from ship_bridge.config import DEG, setting
+from ship_base.alarms import AlarmName, AlarmPanel, Level
+from ship_base.config import setting
+from ship_base.units import DEG
 
 
 @dataclass(frozen=True)

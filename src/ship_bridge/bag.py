@@ -159,8 +159,10 @@ class BagWriter:
         from mcap.writer import CompressionType, Writer
 
         self.directory = Path(directory)
-        self.directory.mkdir(parents=True, exist_ok=False)
+        self.directory.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.directory / f"{self.directory.name}_0.mcap"
+        if self.mcap_path.exists():
+            raise LogError(f"{self.mcap_path}: a log is already there; expected a new run directory")
         self._file = open(self.mcap_path, "wb")
         self._writer = Writer(_FlushingStream(self._file), chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="ship-bridge")

@@ -1,9 +1,15 @@
 """Bringup: start every node as its own process, record to MCAP, stop cleanly, summarise the log.
 
 ``python scripts/bringup.py --scenario course_change_30`` runs a scenario in lockstep to its end
-and prints a summary computed from the log; without ``--scenario`` the graph runs live in real
-time until Ctrl-C, with one status line a second. Ctrl-C or SIGTERM stops the plant and the
-controllers first and the recorder last, so the log holds everything that was published.
+and prints a summary computed from the log; ``--live`` (with or without a scenario) runs the
+graph in wall-clock time until Ctrl-C or the scenario's end, with one status line a second.
+Ctrl-C or SIGTERM stops the plant and the controllers first and the recorder last, so the log
+holds everything that was published.
+
+Every node gets the same two things: the run file ``<log dir>/run.yaml`` (the complete scenario,
+the mode and the graph's identity, :class:`ship_sim.scenario.RunSpec`) and a stats file it
+writes at exit. The controllers are the contract's (:data:`ship_msgs.topics.CONTROLLERS`): a new
+controller is declared there, not here.
 """
 
 from __future__ import annotations
@@ -11,26 +17,26 @@ from __future__ import annotations
 import argparse
 import ctypes
 import datetime as dt
+import hashlib
 import json
 import math
 import os
+import secrets
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
-from ship_bridge import rosenv
-from ship_bridge.config import ConfigError, wrap_to_pi
-from ship_bridge.scenario import Scenario, load_scenario
+from ship_base.config import ConfigError
+from ship_base.units import wrap_to_pi
+from ship_msgs import rosenv
 from ship_msgs import topics as T
 
-#: Extra arguments of a restarted node: an autopilot waits for the course in force the plant re-sends.
-RESTART_ARGS = {T.AUTOPILOT: ("--engage-wait", "30")}
 STOP_TIMEOUT = 5.0  # wall s a child gets to exit after SIGINT before SIGKILL
+STARTUP_FAILURE = 2  # exit code of a node that cannot start (bad configuration)
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
@@ -75,16 +81,18 @@ class Watch:
 
     def check(self, children: list[Child], t0: float) -> None:
         for i, c in enumerate(children):
-            if c.alive or c.reported or c.role == T.PLANT:
+            if c.alive or c.reported:
                 continue
-            c.reported = True
             code = c.proc.returncode
+            if c.role == T.PLANT and code == 0:
+                continue  # the end of the run
+            c.reported = True
             event = {"role": c.role, "exit_code": code, "wall_s": round(time.monotonic() - t0, 2), "restarted": False}
-            restartable = c.role in (T.AUTOPILOT, T.STABILIZER) and self.restart and c.restarts < self.max_restarts
-            print(f"bringup: {c.role} died (exit code {code}) {event['wall_s']} s into the run"
-                  f"{'; restarting it' if restartable else '; the plant holds, then neutralises, its commands'}", file=sys.stderr, flush=True)
+            restartable = c.role in T.CONTROLLERS and self.restart and c.restarts < self.max_restarts
+            then = ("; restarting it" if restartable else "; the plant holds, then neutralises, its commands") if c.role in T.CONTROLLERS else ""
+            print(f"bringup: {c.role} died (exit code {code}) {event['wall_s']} s into the run{then}", file=sys.stderr, flush=True)
             if restartable:
-                again = c.args + (RESTART_ARGS.get(c.role, ()) if not c.restarts else ())
+                again = c.args if "--restarted" in c.args else (*c.args, "--restarted")
                 children[i] = start(c.role, c.module, again, self.env)
                 children[i].restarts = c.restarts + 1
                 event["restarted"] = True
@@ -107,29 +115,37 @@ def stop(children: Sequence[Child]) -> dict[str, int]:
     return codes
 
 
-class _Stop(Exception):
-    pass
+class Signals:
+    """SIGINT/SIGTERM set a flag that bringup's loops check (a handler that raised inside rclpy's C++
+    code turned into a pybind11 RuntimeError and a traceback)."""
+
+    def __init__(self) -> None:
+        self.caught: Optional[str] = None
+
+    def _handler(self, signum, frame) -> None:
+        self.caught = self.caught or signal.Signals(signum).name
+
+    def install(self) -> None:
+        signal.signal(signal.SIGINT, self._handler)
+        signal.signal(signal.SIGTERM, self._handler)
 
 
-def _raise_stop(signum, frame):
-    raise _Stop(signal.Signals(signum).name)
-
-
-def log_metrics(log: Path, scenario: Scenario) -> dict:
+def log_metrics(log: Path, scenario, info, frame: str) -> dict:
     """What the log says about the run: step metrics and J of each course change; roll where modelled."""
     import numpy as np
 
     from ship_autopilot.metrics import step_metrics
-    from ship_bridge.bag import read_messages
-    from ship_msgs.convert import read_joint_state
-    from ship_sim.vessel import load_vessel
+    from ship_bridge.bag import read_raw
+    from ship_msgs.convert import InvalidMessage, parse_joint_state
 
-    vessel = load_vessel(scenario.vessel, scenario.vessel_context())
-    steer = vessel.steering_joint
+    steer = info.steering_joint
     rows = []
-    for _, _, msg in read_messages(log, [T.STATE.name]):
-        ns, joints = read_joint_state(msg)
-        if tuple(joints) != vessel.joint_names:
+    for m in read_raw(log, [T.STATE.name]):
+        try:
+            ns, state_frame, joints = parse_joint_state(m.data)
+        except InvalidMessage:
+            continue
+        if state_frame != frame or tuple(joints) != info.joint_names:
             continue  # not this plant's (another graph on the same ROS domain): the recorder keeps it, the metrics do not
         rows.append((ns * 1e-9, joints["yaw"][0], joints["yaw"][1], joints[steer][0], joints.get("roll", (np.nan,))[0]))
     if len(rows) < 2:
@@ -147,7 +163,7 @@ def log_metrics(log: Path, scenario: Scenario) -> dict:
                  "change_deg": math.degrees(change)}
         if abs(change) > 1e-9 and mask.sum() > 2:
             m = step_metrics(t[mask], heading[mask], rate[mask], steering[mask], previous, ev.course, ev.time,
-                             vessel.time_scale, vessel.energy_loss)
+                             info.time_scale, info.energy_loss)
             entry.update(m.as_dict_deg())
         changes.append(entry)
         previous = ev.course
@@ -156,7 +172,7 @@ def log_metrics(log: Path, scenario: Scenario) -> dict:
         half = t >= t[-1] / 2
         roll_stats = {"rms_deg": float(np.degrees(np.sqrt(np.mean(roll**2)))), "max_abs_deg": float(np.degrees(np.max(np.abs(roll)))),
                       "rms_second_half_deg": float(np.degrees(np.sqrt(np.mean(roll[half] ** 2))))}
-    return {"course_changes": changes, "roll": roll_stats}
+    return {"course_changes": changes, "roll": roll_stats, "sim_time_logged_s": float(t[-1])}
 
 
 def _finite_or_none(obj):
@@ -170,41 +186,125 @@ def _finite_or_none(obj):
     return obj
 
 
-def _status_loop(children: list[Child], watch: Watch, t0: float) -> None:
+def _status_loop(children: list[Child], watch: Watch, t0: float, signals: Signals) -> None:
     """Live mode: one status line a second from the graph's own topics, until Ctrl-C or the plant ends."""
     import rclpy
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
 
-    from ship_msgs.convert import read_joint_state
+    from ship_msgs.convert import InvalidMessage, parse_joint_state
 
-    state = {"t": 0.0, "heading": float("nan"), "rudder": float("nan"), "course": float("nan")}
+    state = {"t": 0.0, "heading": float("nan"), "steer": float("nan"), "course": float("nan")}
 
-    def on_state(msg):
-        ns, joints = read_joint_state(msg)
+    def on_state(data):
+        try:
+            ns, _, joints = parse_joint_state(data)
+        except InvalidMessage:
+            return
         state["t"] = ns * 1e-9
-        state["heading"] = math.degrees(joints["yaw"][0]) % 360
-        state["rudder"] = math.degrees(joints.get("rudder", joints.get("pod", (math.nan, 0)))[0])
+        state["heading"] = math.degrees(joints["yaw"][0]) % 360 if "yaw" in joints else math.nan
+        state["steer"] = math.degrees(joints.get("rudder", joints.get("pod", (math.nan, 0)))[0])
 
     def on_course(msg):
         state["course"] = msg.data
 
-    from rclpy.signals import SignalHandlerOptions
-
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # bringup's own handlers stop the graph in order
     try:
         node = Node("bridge_status")
-        node.create_subscription(T.STATE.msg_class, T.STATE.name, on_state, T.STATE.qos.subscriber())
-        node.create_subscription(T.SET_COURSE.msg_class, T.SET_COURSE.name, on_course, T.SET_COURSE.qos.subscriber())
+        rosenv.subscribe(node, T.STATE, on_state, raw=True)
+        rosenv.subscribe(node, T.SET_COURSE, on_course)
         next_line = time.monotonic() + 1.0
-        while children[0].alive:
+        while children[0].alive and not signals.caught:
             rclpy.spin_once(node, timeout_sec=0.1)
             watch.check(children, t0)
             if time.monotonic() >= next_line:
                 next_line += 1.0
                 print(f"t={state['t']:8.1f} s  heading {state['heading']:6.1f} deg  set course {state['course']:6.1f} deg  "
-                      f"rudder {state['rudder']:+6.1f} deg", flush=True)
+                      f"rudder {state['steer']:+6.1f} deg", flush=True)
     finally:
         rclpy.try_shutdown()
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A validated run, before any process starts."""
+
+    spec: Any  # RunSpec
+    info: Any  # VesselInfo
+    log_dir: Path
+    run_file: Path
+
+
+def graph_identity(mapping: dict, lockstep: bool) -> str:
+    """The graph's identity: a lockstep run's is a hash of what it runs (same run, same bytes in the log);
+    a live run's is random (two live graphs never share one)."""
+    if not lockstep:
+        return "g" + secrets.token_hex(4)
+    return "g" + hashlib.sha256(json.dumps(mapping, sort_keys=True, default=str).encode()).hexdigest()[:8]
+
+
+def plan(args: argparse.Namespace) -> Plan:
+    """Everything bringup checks before it starts a process: flags, scenario, vessel, gains and settings, log directory.
+
+    Raises
+    ------
+    ConfigError
+        With one line naming the file, key, value and what was expected.
+    """
+    from roll_stabilizer.config import load_stabilizer_config
+    from ship_autopilot.pd import load_gains
+    from ship_autopilot.supervision import AutopilotConfig
+    from ship_base.config import load, load_file, resolve
+    from ship_sim.scenario import Scenario, complete, scenario_data, write_run
+    from ship_sim.vessel import check_context, vessel_info
+
+    if not (args.rtf > 0 and math.isfinite(args.rtf)):
+        raise ConfigError(f"--rtf: expected a positive real-time factor, found {args.rtf}")
+    lockstep = bool(args.scenario) and not args.live
+    if args.scenario:
+        mapping, where = scenario_data(args.scenario, seed=args.seed)
+    else:
+        where = "--vessel:"
+        mapping = complete({"vessel": args.vessel, "name": f"live_{args.vessel}", "seed": args.seed or 0}, where)
+    if args.gains:
+        resolve(args.gains, "gains")
+        mapping["gains"] = args.gains
+    scenario = load(Scenario, mapping, where)
+    info = vessel_info(scenario.vessel, scenario.speed_kn)
+    check_context(info, scenario.vessel_context(), where)
+    load_gains(mapping["gains"])
+    load_file(AutopilotConfig, resolve(mapping["autopilot"], "autopilot"))
+    if T.STABILIZER in mapping["controllers"]:
+        load_stabilizer_config(mapping["stabilizer"])
+    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    name = f"{mapping.get('name', 'run')}_{stamp}"
+    log_dir = args.log_dir / name
+    n = 1
+    while log_dir.exists():
+        n += 1
+        log_dir = args.log_dir / f"{name}-{n}"
+    try:
+        (log_dir / "nodes").mkdir(parents=True)
+    except OSError as exc:
+        raise ConfigError(f"--log-dir {args.log_dir}: cannot create the run directory there ({exc.strerror})") from None
+    run_file = log_dir / "run.yaml"
+    spec = write_run(run_file, mapping, graph_identity(mapping, lockstep), lockstep, args.rtf)
+    return Plan(spec, info, log_dir, run_file)
+
+
+def node_args(p: Plan, role: str) -> list[str]:
+    """The command line every node gets: the run file and where to write its stats."""
+    return ["--run", str(p.run_file), "--stats", str(p.log_dir / "nodes" / f"{role}.json")]
+
+
+def _read_stats(log_dir: Path) -> dict[str, Any]:
+    out = {}
+    for path in sorted((log_dir / "nodes").glob("*.json")):
+        try:
+            out[path.stem] = json.loads(path.read_text())
+        except (OSError, ValueError):
+            out[path.stem] = None
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -216,80 +316,45 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--scenario", help="scenario name in config/scenarios or a path: run it in lockstep to its end")
     parser.add_argument("--seed", type=int, help="override the scenario's seed")
-    parser.add_argument("--vessel", default="ore_carrier", help="vessel for a live run without --scenario (default ore_carrier)")
+    parser.add_argument("--vessel", default="ore_carrier", help="vessel of a live run without --scenario (default ore_carrier)")
     parser.add_argument("--live", action="store_true", help="run the scenario in real time instead of lockstep")
     parser.add_argument("--rtf", type=float, default=1.0, help="real-time factor of live runs (default 1)")
-    parser.add_argument("--gains", help="autopilot gains name or path (default: the scenario's, else 'default')")
-    parser.add_argument("--log-dir", type=Path, default=rosenv.REPO_ROOT / "logs", help="where run directories go (default logs/)")
+    parser.add_argument("--gains", help="autopilot gains name or path (default: the scenario's, else the vessel's)")
+    parser.add_argument("--log-dir", type=Path, default=rosenv.DEFAULT_LOG_DIR, help="where run directories go (default logs/)")
     parser.add_argument("--summary-json", type=Path, help="also write the summary as JSON to this path")
     parser.add_argument("--restart", action="store_true", help="restart a controller that dies (up to 3 times); it picks up the course in force")
     args = parser.parse_args(argv)
 
+    signals = Signals()
+    signals.install()
     env = rosenv.configure(dict(os.environ))
     os.environ.update(env)
     try:
-        if args.rtf <= 0 or not math.isfinite(args.rtf):
-            raise ConfigError(f"--rtf: expected a positive real-time factor, found {args.rtf}")
-        scenario = load_scenario(args.scenario, seed=args.seed) if args.scenario else None
-        vessel = scenario.vessel if scenario else args.vessel
-        gains = args.gains or (scenario.gains if scenario else "default")
-        from ship_autopilot.pd import load_gains
-        from ship_sim.vessel import VesselContext, load_vessel
-
-        load_gains(gains)
-        load_vessel(vessel, scenario.vessel_context() if scenario else VesselContext())
+        p = plan(args)
     except ConfigError as exc:
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
-
-    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    run_name = f"{scenario.name if scenario else 'live_' + vessel}_{stamp}"
-    log_dir = args.log_dir / run_name
-    n = 1
-    while log_dir.exists():
-        n += 1
-        log_dir = args.log_dir / f"{run_name}-{n}"
-    args.log_dir.mkdir(parents=True, exist_ok=True)
-    controllers = tuple(scenario.controllers) if scenario else (T.AUTOPILOT,)
-    fd, name = tempfile.mkstemp(prefix="plant-", suffix=".json")
-    os.close(fd)
-    plant_summary = Path(name)
-
-    signal.signal(signal.SIGINT, _raise_stop)
-    signal.signal(signal.SIGTERM, _raise_stop)
+    scenario = p.spec.scenario
     children: list[Child] = []
     watch = Watch(env, restart=args.restart)
-    interrupted: Optional[str] = None
     wall0 = time.monotonic()
+    failed_start: Optional[Child] = None
     try:
-        recorder = start(T.RECORDER, "ship_bridge.recorder", ["--out", str(log_dir)], env)
-        ctrl = []
-        if T.AUTOPILOT in controllers:
-            ap_args = ["--vessel", vessel, "--gains", gains, "--config", scenario.autopilot if scenario else "default", "--wait-subscribers", "2"]
-            ap_args += ["--speed-kn", str(scenario.speed_kn)] if scenario and scenario.speed_kn is not None else []
-            ctrl.append(start(T.AUTOPILOT, "ship_autopilot.node", ap_args, env))
-        if T.STABILIZER in controllers:
-            speed = ["--speed-kn", str(scenario.speed_kn)] if scenario and scenario.speed_kn is not None else []
-            design = scenario.stabilizer if scenario else "default"
-            shared = ["--with-autopilot"] if T.AUTOPILOT in controllers else []
-            ctrl.append(start(T.STABILIZER, "roll_stabilizer.node", ["--vessel", vessel, *speed, "--design", design, *shared, "--wait-subscribers", "2"], env))
-        plant_args = ["--subscribers", str(len(controllers) + 1), "--summary", str(plant_summary)]
-        if scenario:
-            plant_args += ["--scenario", args.scenario] + (["--seed", str(args.seed)] if args.seed is not None else [])
-            plant_args += ["--live", "--rtf", str(args.rtf)] if args.live else []
-        else:
-            plant_args += ["--vessel", vessel, "--rtf", str(args.rtf)]
-        plant = start(T.PLANT, "ship_sim.node", plant_args, env)
-        children = [plant, *ctrl, recorder]
-        print(f"bringup: {'scenario ' + scenario.name if scenario else 'live ' + vessel} -> {log_dir}", flush=True)
-        if scenario and not args.live:
-            while plant.alive:
+        if not signals.caught:
+            recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir)], env)
+            ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env) for role in scenario.controllers]
+            plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env)
+            children = [plant, *ctrl, recorder]
+            print(f"bringup: {'live' if not p.spec.lockstep else 'scenario'} {scenario.name} ({scenario.vessel}) -> {p.log_dir}", flush=True)
+        if p.spec.lockstep:
+            while children and plant.alive and not signals.caught:
+                failed_start = next((c for c in children if c.proc.poll() == STARTUP_FAILURE), None)
+                if failed_start:
+                    break
                 watch.check(children, wall0)
                 time.sleep(0.05)
-        else:
-            _status_loop(children, watch, wall0)
-    except _Stop as exc:
-        interrupted = str(exc)
+        elif children:
+            _status_loop(children, watch, wall0, signals)
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not leave orphans
         codes = {}
@@ -300,26 +365,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             codes.update(stop(others[:-1]))
             codes.update(stop(others[-1:]))
         signal.signal(signal.SIGINT, signal.SIG_DFL)
+    if failed_start is not None:
+        print(f"bringup: the {failed_start.role} could not start (exit code {STARTUP_FAILURE}); see its line above", file=sys.stderr)
+        return 2
+    if not children:
+        return 0  # interrupted before anything started
     wall = time.monotonic() - wall0
-
-    summary = {"scenario": scenario.name if scenario else None, "vessel": vessel, "seed": scenario.seed if scenario else None,
-               "log": str(log_dir), "wall_time_s": wall, "interrupted": interrupted, "exit_codes": codes,
-               "child_failures": watch.events}
+    nodes = _read_stats(p.log_dir)
+    summary = {"scenario": scenario.name, "vessel": scenario.vessel, "seed": scenario.seed, "graph_id": p.spec.graph_id,
+               "log": str(p.log_dir), "wall_time_s": wall, "interrupted": signals.caught, "exit_codes": codes,
+               "child_failures": watch.events, "plant": nodes.get(T.PLANT), "nodes": nodes, "duration_s": scenario.duration}
     try:
-        summary["plant"] = json.loads(plant_summary.read_text())
-    except (OSError, ValueError):
-        summary["plant"] = None
-    finally:
-        plant_summary.unlink(missing_ok=True)
-    if scenario:
-        summary["duration_s"] = scenario.duration
-        summary.update(log_metrics(log_dir, scenario))
+        summary.update(log_metrics(p.log_dir, scenario, p.info, T.graph_frame(p.spec.graph_id)))
+    except ValueError as exc:  # an unreadable log: say so, keep the rest of the summary
+        summary["log_problem"] = str(exc)
     print_summary(summary)
     summary = _finite_or_none(summary)
-    (log_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    text = json.dumps(summary, indent=2)
+    (p.log_dir / "summary.json").write_text(text)
     if args.summary_json:
-        args.summary_json.write_text(json.dumps(summary, indent=2))
-    ran = not scenario or bool(summary["plant"] and summary["plant"]["steps"] > 0)
+        args.summary_json.write_text(text)
+    ran = bool(summary["plant"] and summary["plant"]["steps"] > 0) or not p.spec.lockstep
     return 0 if ran and not watch.events else 1  # a node that died makes the run fail, even if the plant carried on
 
 
@@ -350,3 +416,7 @@ def print_summary(summary: dict) -> None:
     if roll:
         print(f"roll: RMS {roll['rms_deg']:.2f} deg (second half {roll['rms_second_half_deg']:.2f} deg), max {roll['max_abs_deg']:.2f} deg")
     print(f"log: {summary['log']}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -20,6 +20,8 @@ from typing import Optional
 
 import numpy as np
 
+from ship_base.figures import headless_pyplot
+from ship_base.units import NS
 from ship_bridge.bag import read_messages
 from ship_msgs import topics as T
 
@@ -29,17 +31,6 @@ STABILIZER_COMMAND = T.STABILIZER_COMMAND.name
 SET_COURSE = T.SET_COURSE.name
 COURSE_SETPOINT = T.COURSE_SETPOINT.name
 WAVE = T.WAVE_ELEVATION.name
-NS = 1e-9
-
-
-def headless_pyplot():
-    """``matplotlib.pyplot`` on the Agg backend (figures to files, no display needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 @dataclass(frozen=True)
@@ -96,7 +87,7 @@ def load_series(log: str | Path) -> LogSeries:
     commands: dict[str, list] = {RUDDER_COMMAND: [], STABILIZER_COMMAND: []}
     scalars: dict[str, list[tuple[float, float]]] = {SET_COURSE: [], COURSE_SETPOINT: [], WAVE: []}
     for topic, log_time, msg in read_messages(log, [STATE, RUDDER_COMMAND, STABILIZER_COMMAND, SET_COURSE, COURSE_SETPOINT, WAVE]):
-        t = log_time * NS
+        t = log_time / NS
         if topic == STATE:
             names = list(msg.name)
             states.append((t, names, list(msg.position)))

@@ -1,8 +1,12 @@
 """The recorder node: every topic of the contract, as received (CDR bytes), into a rosbag2-style MCAP log.
 
-Log times are sim time: a stamped message (``/clock``, JointState) is logged at its own stamp, read
-straight from the CDR bytes; an unstamped one at the latest ``/clock``. The log therefore repeats
-exactly for the same seed, whatever the CPU did. SIGINT/SIGTERM finish the file and write
+Log times are sim time, read from the bytes without deserialising: a stamped message of this graph
+(its ``frame_id`` names the graph, its stamp a valid sim time) is logged at its own stamp; every
+other message (unstamped, another graph's, a stamp that is negative or ahead of the graph's time)
+at the graph's current sim time, the stamp of its latest ``/ship/state``. The log therefore
+repeats exactly for the same seed, whatever the CPU did, and no message can make a log time
+negative or move it backwards. ``/clock`` carries no identity: it is logged at its stamp when that
+is within a step of the graph's time, else at the graph's time. SIGINT/SIGTERM finish the file and write
 ``metadata.yaml``; a SIGKILL leaves every finished chunk readable.
 """
 
@@ -14,57 +18,125 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from ship_bridge import rosenv
+from ship_base.units import NS
 from ship_bridge.bag import BagWriter
+from ship_msgs import rosenv
 from ship_msgs import topics as T
 
-#: Types whose CDR payload starts with a ``builtin_interfaces/Time`` (a header or the clock itself).
-STAMPED_FIRST = {"rosgraph_msgs/msg/Clock", "sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray"}
+#: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
+HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray"}
+_TIME = struct.Struct("<iI")
+#: Largest lead of a stamped message of the graph over the latest state [ns] (a command answers a state).
+MAX_LEAD_NS = NS
 
 
-def cdr_stamp_ns(cdr: bytes) -> int:
-    """Nanoseconds of the ``builtin_interfaces/Time`` at the start of a CDR payload.
+def stamp_and_frame(cdr: bytes) -> tuple[int, int, bytes]:
+    """``(sec, nanosec, frame_id bytes)`` at the start of a little-endian CDR payload with a header.
 
-    The 4-byte encapsulation header says the byte order (``00 01`` little endian, ``00 00`` big).
+    Robust to any bytes: too short a payload gives ``(-1, 0, b"")``.
     """
-    order = "<" if cdr[1] == 1 else ">"
-    sec, nanosec = struct.unpack_from(order + "iI", cdr, 4)
-    return sec * 1_000_000_000 + nanosec
+    if len(cdr) < 16 or cdr[1] != 1:
+        return -1, 0, b""
+    sec, nanosec = _TIME.unpack_from(cdr, 4)
+    (n,) = struct.unpack_from("<I", cdr, 12)
+    return sec, nanosec, bytes(cdr[16:16 + max(0, n - 1)]) if 0 < n <= 256 else b""
 
 
 class RecorderNode:
-    """Subscribes raw to ``topics`` and writes them with a :class:`BagWriter`."""
+    """Subscribes raw to ``topics`` and writes them with a :class:`BagWriter`.
 
-    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], context=None):
+    Parameters
+    ----------
+    writer : BagWriter
+    topics : sequence of Topic
+    graph_id : str
+        The graph whose stamps are log times.
+    context : rclpy.Context, optional
+    """
+
+    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], graph_id: str = "", context=None):
         from rclpy.node import Node
 
         self.writer = writer
-        self.node = Node("recorder", context=context)
+        self.node = Node(T.RECORDER, context=context)
+        self.frame = T.graph_frame(graph_id).encode()
         self.clock_ns = 0
+        self.refused_times = 0  # messages logged at the graph's time instead of their own stamp
+        self.cpu = rosenv.CpuMeter()
         for topic in topics:
-            stamped = topic.type_name in STAMPED_FIRST
-            self.node.create_subscription(
-                topic.msg_class, topic.name, lambda cdr, t=topic, s=stamped: self._on_message(t, s, cdr), topic.qos.recorder(), raw=True
-            )
+            if topic is T.STATE:
+                handler = self._on_state
+            elif topic is T.CLOCK:
+                handler = self._on_clock
+            elif topic.type_name in HEADER_FIRST:
+                handler = lambda cdr, t=topic: self._on_stamped(t, cdr)  # noqa: E731
+            else:
+                handler = lambda cdr, t=topic: self._on_unstamped(t, cdr)  # noqa: E731
+            self.node.create_subscription(topic.msg_class, topic.name, handler, topic.qos.recorder(), raw=True)
 
-    def _on_message(self, topic: T.Topic, stamped: bool, cdr: bytes) -> None:
-        ns = cdr_stamp_ns(cdr) if stamped else self.clock_ns
-        if topic is T.CLOCK:
-            self.clock_ns = max(self.clock_ns, ns)
+    def stats(self) -> dict:
+        """What the recorder wrote, for bringup's summary."""
+        return {"messages": self.writer.counts, "refused_times": self.refused_times, "cpu": self.cpu.summary()}
+
+    def _own_stamp(self, cdr: bytes) -> int | None:
+        sec, nanosec, frame = stamp_and_frame(cdr)
+        if frame != self.frame or sec < 0 or not 0 <= nanosec < NS:
+            return None
+        return sec * NS + nanosec
+
+    def _on_state(self, cdr: bytes) -> None:
+        self.cpu.tick()
+        ns = self._own_stamp(cdr)
+        if ns is not None and ns >= self.clock_ns:
+            self.clock_ns = ns
+            self.writer.write(T.STATE.name, cdr, ns)
+            return
+        self.refused_times += 1
+        self.writer.write(T.STATE.name, cdr, self.clock_ns)
+
+    def _on_stamped(self, topic: T.Topic, cdr: bytes) -> None:
+        self.cpu.tick()
+        ns = self._own_stamp(cdr)
+        if ns is None or ns > self.clock_ns + MAX_LEAD_NS:
+            self.refused_times += 1
+            ns = self.clock_ns
         self.writer.write(topic.name, cdr, ns)
+
+    def _on_unstamped(self, topic: T.Topic, cdr: bytes) -> None:
+        self.cpu.tick()
+        self.writer.write(topic.name, cdr, self.clock_ns)
+
+    def _on_clock(self, cdr: bytes) -> None:
+        self.cpu.tick()
+        ns = self.clock_ns
+        if len(cdr) >= 12 and cdr[1] == 1:
+            sec, nanosec = _TIME.unpack_from(cdr, 4)
+            stamp = sec * NS + nanosec
+            if sec >= 0 and nanosec < NS and self.clock_ns <= stamp <= self.clock_ns + MAX_LEAD_NS:
+                ns = stamp  # the plant's clock (it may arrive just before the state of its step)
+            else:
+                self.refused_times += 1
+        self.writer.write(T.CLOCK.name, cdr, ns)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m ship_bridge.recorder --out logs/RUN``."""
     parser = argparse.ArgumentParser(prog="ship_bridge.recorder", description="Record the contract's topics to MCAP.")
     parser.add_argument("--out", type=Path, required=True, help="log directory to create (must not exist)")
+    parser.add_argument("--run", type=Path, help="run file (the graph's identity)")
     parser.add_argument("--chunk-kib", type=int, default=256, help="MCAP chunk size in KiB (default 256)")
+    parser.add_argument("--stats", type=Path, help="write what the recorder wrote as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
     rosenv.configure()
+    graph_id = ""
+    if args.run:
+        from ship_sim.scenario import load_run
+
+        graph_id = load_run(args.run).graph_id
     writer = BagWriter(args.out, T.TOPICS, chunk_size=args.chunk_kib * 1024)
     try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS), ros_args)
+        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, graph_id), ros_args, stats=args.stats)
     finally:
         writer.close()
     return 0

@@ -25,11 +25,11 @@ from enum import Enum
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
+from ship_base.units import NS
 from ship_bridge.bag import Log, LogError, RawMessage, check_metadata, load_log, message_class
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
-NS = 1_000_000_000
 
 
 class Match(Enum):
@@ -126,9 +126,11 @@ def _qos_from_rosbag2(profiles: list[dict[str, Any]], fallback: Any) -> Any:
 
 
 def _stamp_ns(cdr: bytes) -> int:
-    from ship_bridge.recorder import cdr_stamp_ns
+    """Nanoseconds of the stamp at the start of a stamped message's CDR (header or clock)."""
+    from ship_msgs.cdr import decode_time
 
-    return cdr_stamp_ns(cdr)
+    sec, nanosec = decode_time(cdr[:12])
+    return sec * NS + nanosec
 
 
 def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[Log, tuple[RawMessage, ...]]:

@@ -1,8 +1,13 @@
-"""Pure conversions between the contract's messages and SI numbers, with validation.
+"""Conversions between the contract's messages and SI numbers, with validation.
 
 The only module that builds or reads message fields: nodes call these and nothing else. Every
 function that reads a message validates it and raises :class:`InvalidMessage` (a ``ValueError``)
 naming the field and the value, so a node can log, reject and keep its last good state.
+
+Two forms of each hot-path message: ROS message objects (tools, tests, replay) and CDR bytes
+(:mod:`ship_msgs.cdr`; the nodes publish and subscribe raw). Both are checked by the same rules.
+Error texts are cut to :data:`MAX_TEXT` characters: a message with huge arrays never makes huge
+log lines.
 """
 
 from __future__ import annotations
@@ -16,23 +21,48 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from ship_msgs import cdr
+from ship_msgs.topics import BODY_FRAME, MAX_JOINTS
+
 #: Largest course setpoint magnitude accepted [deg]; beyond it a wrap is meaningless in practice.
 MAX_COURSE_DEG = 1e6
+#: Longest quoted value in an error text [characters].
+MAX_TEXT = 120
+NS = 1_000_000_000
 
 
 class InvalidMessage(ValueError):
-    """A message that breaks the topic contract (wrong names, non-finite or absurd values)."""
+    """A message that breaks the topic contract (wrong names, non-finite or absurd values, bad stamp, too big)."""
+
+
+def short(value: object) -> str:
+    """``repr(value)`` cut to :data:`MAX_TEXT` characters."""
+    text = repr(value)
+    return text if len(text) <= MAX_TEXT else text[: MAX_TEXT - 3] + "..."
 
 
 def stamp(ns: int) -> Time:
     """``builtin_interfaces/Time`` from integer nanoseconds of sim time."""
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    sec, nanosec = divmod(int(ns), NS)
     return Time(sec=sec, nanosec=nanosec)
 
 
 def stamp_ns(t: Time) -> int:
     """Integer nanoseconds from a ``builtin_interfaces/Time``."""
-    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+    return int(t.sec) * NS + int(t.nanosec)
+
+
+def checked_stamp(sec: int, nanosec: int) -> int:
+    """Nanoseconds of a stamp, which must be a valid non-negative sim time.
+
+    Raises
+    ------
+    InvalidMessage
+        Negative seconds or nanoseconds beyond a second.
+    """
+    if sec < 0 or not 0 <= nanosec < NS:
+        raise InvalidMessage(f"stamp {{sec: {sec}, nanosec: {nanosec}}} is not a valid sim time (sec >= 0, 0 <= nanosec < 1e9)")
+    return sec * NS + nanosec
 
 
 def clock(ns: int) -> Clock:
@@ -40,7 +70,8 @@ def clock(ns: int) -> Clock:
     return Clock(clock=stamp(ns))
 
 
-def joint_state(ns: int, names: Sequence[str], position: Iterable[float], velocity: Iterable[float] | None = None, frame: str = "base_link") -> JointState:
+def joint_state(ns: int, names: Sequence[str], position: Iterable[float], velocity: Iterable[float] | None = None,
+                frame: str = BODY_FRAME) -> JointState:
     """A stamped ``sensor_msgs/JointState`` (SI values; ``velocity`` may be omitted for commands)."""
     msg = JointState()
     msg.header.stamp = stamp(ns)
@@ -51,51 +82,77 @@ def joint_state(ns: int, names: Sequence[str], position: Iterable[float], veloci
     return msg
 
 
-def read_joint_state(msg: JointState, required: Sequence[str] = ()) -> tuple[int, dict[str, tuple[float, float]]]:
-    """Stamp [ns] and ``{name: (position, velocity)}`` of a JointState, validated.
+def joint_state_bytes(ns: int, frame: str, names: Sequence[str], position: Iterable[float], velocity: Iterable[float] = ()) -> bytes:
+    """The same JointState as CDR bytes, for ``Publisher.publish``."""
+    return cdr.encode_joint_state(ns, frame, names, [float(v) for v in position], [float(v) for v in velocity])
 
-    ``velocity`` is NaN where the message carries none. Plain Python on purpose: this runs on every
-    message of the lockstep hot path, where numpy's per-call overhead dominated (measured 4x).
 
-    Raises
-    ------
-    InvalidMessage
-        Array lengths disagree with ``name``, duplicate names, a required name is missing, or a
-        value is not finite.
+def _joints(names: Sequence[str], position: Sequence[float], velocity: Sequence[float],
+            required: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """``{name: (position, velocity)}`` of a JointState's arrays, validated (velocity NaN where none is given).
+
+    Plain Python on purpose: this runs on every message of the lockstep hot path, where numpy's
+    per-call overhead dominated (measured 4x).
     """
-    names = list(msg.name)
     n = len(names)
-    position = [float(v) for v in msg.position]
-    velocity = [float(v) for v in msg.velocity]
+    if n > MAX_JOINTS or len(position) > MAX_JOINTS or len(velocity) > MAX_JOINTS:
+        raise InvalidMessage(f"JointState has {max(n, len(position), len(velocity))} entries, more than the contract's {MAX_JOINTS}")
     if len(set(names)) != n:
-        raise InvalidMessage(f"JointState.name has duplicates: {names}")
+        raise InvalidMessage(f"JointState.name has duplicates: {short(list(names))}")
     if len(position) != n:
-        raise InvalidMessage(f"JointState.position has {len(position)} values for {n} names {names}")
+        raise InvalidMessage(f"JointState.position has {len(position)} values for {n} names {short(list(names))}")
     if len(velocity) not in (0, n):
-        raise InvalidMessage(f"JointState.velocity has {len(velocity)} values for {n} names {names}")
+        raise InvalidMessage(f"JointState.velocity has {len(velocity)} values for {n} names {short(list(names))}")
     if not (all(map(math.isfinite, position)) and all(map(math.isfinite, velocity))):
-        raise InvalidMessage(f"JointState has non-finite values: position={position}, velocity={velocity}")
+        raise InvalidMessage(f"JointState has non-finite values: position={short(list(position))}, velocity={short(list(velocity))}")
     missing = [r for r in required if r not in names]
     if missing:
-        raise InvalidMessage(f"JointState lacks {missing}; found names {names}")
+        raise InvalidMessage(f"JointState lacks {missing}; found names {short(list(names))}")
     if not velocity:
-        velocity = [math.nan] * n
-    return stamp_ns(msg.header.stamp), dict(zip(names, zip(position, velocity)))
+        velocity = (math.nan,) * n
+    return dict(zip(names, zip(position, velocity)))
 
 
-def check_stamp(ns: int, reference_ns: int, max_past: float, max_future: float) -> None:
-    """Reject a stamp more than ``max_past`` s before or ``max_future`` s after ``reference_ns`` (sim time).
+def read_joint_state(msg: JointState, required: Sequence[str] = ()) -> tuple[int, dict[str, tuple[float, float]]]:
+    """Stamp [ns] and ``{name: (position, velocity)}`` of a JointState message, validated.
 
     Raises
     ------
     InvalidMessage
-        Naming the stamp, the reference and the bound crossed.
+        Array lengths disagree with ``name``, duplicate names, a required name is missing, a value
+        is not finite, or the stamp is not a valid sim time.
     """
-    offset = (ns - reference_ns) * 1e-9
-    if offset > max_future:
-        raise InvalidMessage(f"stamp {ns * 1e-9:.3f} s is {offset:.3f} s in the future of sim time {reference_ns * 1e-9:.3f} s (limit {max_future:g} s)")
-    if offset < -max_past:
-        raise InvalidMessage(f"stamp {ns * 1e-9:.3f} s is {-offset:.3f} s in the past of sim time {reference_ns * 1e-9:.3f} s (limit {max_past:g} s)")
+    ns = checked_stamp(int(msg.header.stamp.sec), int(msg.header.stamp.nanosec))
+    return ns, _joints(list(msg.name), [float(v) for v in msg.position], [float(v) for v in msg.velocity], required)
+
+
+def parse_joint_state(data: bytes, required: Sequence[str] = ()) -> tuple[int, str, dict[str, tuple[float, float]]]:
+    """Stamp [ns], ``frame_id`` and joints of a JointState's CDR bytes, validated as :func:`read_joint_state`.
+
+    Raises
+    ------
+    InvalidMessage
+        Also for bytes that are not a bounded JointState (refused before they are parsed).
+    """
+    try:
+        sec, nanosec, frame, names, position, velocity = cdr.decode_joint_state(data)
+    except cdr.CdrError as exc:
+        raise InvalidMessage(str(exc)) from None
+    return checked_stamp(sec, nanosec), frame, _joints(names, position, velocity, required)
+
+
+def _command(joints: dict[str, tuple[float, float]], allowed: Sequence[str], limits: dict[str, float] | None) -> dict[str, float]:
+    if not joints:
+        raise InvalidMessage("command JointState names no actuator")
+    unknown = sorted(set(joints) - set(allowed))
+    if unknown:
+        raise InvalidMessage(f"command names unknown actuator(s) {short(unknown)}; expected some of {list(allowed)}")
+    out = {k: pv[0] for k, pv in joints.items()}
+    for k, v in out.items():
+        limit = (limits or {}).get(k)
+        if limit is not None and abs(v) > limit:
+            raise InvalidMessage(f"command {k}={v!r} rad is beyond the absurdity limit of {limit:g} rad")
+    return out
 
 
 def read_command(msg: JointState, allowed: Sequence[str], limits: dict[str, float] | None = None) -> tuple[int, dict[str, float]]:
@@ -116,17 +173,13 @@ def read_command(msg: JointState, allowed: Sequence[str], limits: dict[str, floa
         Unknown actuator name, empty command, or a value non-finite or beyond its limit.
     """
     ns, joints = read_joint_state(msg)
-    if not joints:
-        raise InvalidMessage("command JointState names no actuator")
-    unknown = sorted(set(joints) - set(allowed))
-    if unknown:
-        raise InvalidMessage(f"command names unknown actuator(s) {unknown}; expected some of {list(allowed)}")
-    out = {k: pv[0] for k, pv in joints.items()}
-    for k, v in out.items():
-        limit = (limits or {}).get(k)
-        if limit is not None and abs(v) > limit:
-            raise InvalidMessage(f"command {k}={v!r} rad is beyond the absurdity limit of {limit:g} rad")
-    return ns, out
+    return ns, _command(joints, allowed, limits)
+
+
+def parse_command(data: bytes, allowed: Sequence[str], limits: dict[str, float] | None = None) -> tuple[int, str, dict[str, float]]:
+    """:func:`read_command` on CDR bytes; also returns the ``frame_id``."""
+    ns, frame, joints = parse_joint_state(data)
+    return ns, frame, _command(joints, allowed, limits)
 
 
 def course_setpoint(course_deg: float) -> Float64:
@@ -134,18 +187,36 @@ def course_setpoint(course_deg: float) -> Float64:
     return Float64(data=float(course_deg))
 
 
-def read_course_setpoint(msg: Float64) -> float:
-    """Course setpoint in radians [0, 2 pi) from compass degrees; any finite value wraps.
+def course_from_degrees(deg: float) -> float:
+    """Course setpoint in radians [0, 2 pi) from compass degrees; any finite value within +/-1e6 wraps.
 
     Raises
     ------
     InvalidMessage
         NaN, infinite, or beyond +/-``MAX_COURSE_DEG`` (e.g. 1e308: its wrap would be noise).
     """
-    deg = float(msg.data)
     if not math.isfinite(deg) or abs(deg) > MAX_COURSE_DEG:
         raise InvalidMessage(f"course setpoint must be a finite number of degrees within +/-{MAX_COURSE_DEG:g}, found {deg!r}")
     return math.radians(deg % 360.0) % (2.0 * math.pi)
+
+
+def read_course_setpoint(msg: Float64) -> float:
+    """:func:`course_from_degrees` of a setpoint message."""
+    return course_from_degrees(float(msg.data))
+
+
+def parse_float64(data: bytes) -> float:
+    """The value of a ``std_msgs/Float64``'s CDR bytes.
+
+    Raises
+    ------
+    InvalidMessage
+        Not a Float64 payload.
+    """
+    try:
+        return cdr.decode_float64(data)
+    except cdr.CdrError as exc:
+        raise InvalidMessage(str(exc)) from None
 
 
 def scalar(value: float) -> Float64:
@@ -159,15 +230,22 @@ def degrees(value_rad: float, wrap: bool = False) -> Float64:
     return Float64(data=deg % 360.0 if wrap else deg)
 
 
+def degrees_bytes(value_rad: float, wrap: bool = False) -> bytes:
+    """:func:`degrees` as CDR bytes."""
+    deg = math.degrees(value_rad)
+    return cdr.encode_float64(deg % 360.0 if wrap else deg)
+
+
 def read_degrees(msg: Float64) -> float:
     """Radians from a human-edge Float64 in degrees (no wrapping)."""
     return math.radians(float(msg.data))
 
 
-def diagnostics(ns: int, alarms: Iterable) -> DiagnosticArray:
-    """``/diagnostics`` message from :class:`ship_bridge.alarms.Alarm` objects, stamped in sim time."""
+def diagnostics(ns: int, alarms: Iterable, frame: str = "") -> DiagnosticArray:
+    """``/diagnostics`` message from :class:`ship_base.alarms.Alarm` objects, stamped in sim time."""
     msg = DiagnosticArray()
     msg.header.stamp = stamp(ns)
+    msg.header.frame_id = frame
     msg.status = [
         DiagnosticStatus(level=bytes([int(a.level)]), name=a.name, message=a.message, hardware_id="ship-bridge",
                          values=[KeyValue(key=k, value=v) for k, v in a.values])

@@ -127,7 +127,19 @@ class Topic:
         return getattr(importlib.import_module(f"{pkg}.msg"), cls)
 
 
-BODY_FRAME = "base_link"  # body-fixed, x forward, y starboard, z down (Fossen's b-frame)
+#: Body-fixed frame, x forward, y starboard, z down (Fossen's b-frame), named with REP-103's suffix for a
+#: forward-right-down frame.
+BODY_FRAME = "base_link_frd"
+
+
+def graph_frame(graph_id: str) -> str:
+    """``header.frame_id`` of every stamped message of one graph: ``<graph_id>/base_link_frd``.
+
+    The prefix is the graph's identity, as frames are namespaced for several robots on one
+    domain: a node acts only on states and commands of its own graph, so a second graph on the
+    domain cannot steer this one, and the recorder can tell whose message it logged.
+    """
+    return f"{graph_id}/{BODY_FRAME}" if graph_id else BODY_FRAME
 
 CLOCK = Topic(
     "/clock", "rosgraph_msgs/msg/Clock", PLANT, (AUTOPILOT, STABILIZER, RECORDER),
@@ -193,8 +205,54 @@ TOPICS: tuple[Topic, ...] = (
     DIAGNOSTICS,
 )
 
-#: Command topics the plant listens to, by the role that publishes them.
-COMMAND_TOPICS: dict[str, Topic] = {AUTOPILOT: RUDDER_COMMAND, STABILIZER: STABILIZER_COMMAND}
+#: In a controller's ``owns``: the vessel's steering actuator (``rudder`` on the ore carrier, ``pod`` on the cruise ship).
+STEERING = "<steering>"
+
+#: Largest number of joints a JointState of the contract may carry; longer arrays are refused unread.
+MAX_JOINTS = 16
+#: Largest serialized JointState accepted [bytes]: MAX_JOINTS names and values, with room to spare.
+MAX_JOINT_STATE_BYTES = 4096
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller of the graph, declared once: bringup starts it, the plant waits for it and takes its commands.
+
+    Attributes
+    ----------
+    role : str
+        Role and node name.
+    module : str
+        Its node, run as ``python -m module``.
+    command : Topic
+        The topic it commands on (one command per state, stamped with the state's stamp).
+    owns : tuple of str
+        Actuators it may command (``STEERING`` is the vessel's steering actuator); a command naming
+        any other is refused.
+    description : str
+    """
+
+    role: str
+    module: str
+    command: Topic
+    owns: tuple[str, ...]
+    description: str
+
+    def actuators(self, steering_joint: str, command_names: tuple[str, ...]) -> tuple[str, ...]:
+        """The vessel's actuators this controller commands, in the vessel's command order."""
+        owned = {steering_joint if a == STEERING else a for a in self.owns}
+        return tuple(n for n in command_names if n in owned)
+
+
+#: The graph's controllers, by role.
+CONTROLLERS: dict[str, Controller] = {
+    AUTOPILOT: Controller(AUTOPILOT, "ship_autopilot.node", RUDDER_COMMAND, (STEERING,), "PD heading autopilot (paper 1, eq. 4)"),
+    STABILIZER: Controller(STABILIZER, "roll_stabilizer.node", STABILIZER_COMMAND, ("fin", "pod"),
+                           "roll stabilizer, LQR / FW-LQR on fins and pods (paper 2)"),
+}
+
+#: The graph's other nodes: role -> module run as ``python -m module``.
+NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder"}
 
 
 def by_name(name: str) -> Topic:

@@ -24,12 +24,16 @@ from typing import Optional
 
 import numpy as np
 
-from ship_bridge.config import DEG, ConfigError, setting
+from ship_base.config import ConfigError, setting
+
+from ship_base.units import DEG
 from ship_sim.integrate import rk4_substeps
 from ship_sim.signals import HarmonicSum, gauss_markov_spectrum, random_phase_process
 
 XI, XI_DOT, PSI, DELTA, DELTA_REF = range(5)
 STATE_NAMES = ("xi", "xi_dot", "psi", "delta", "delta_ref")
+#: Joints of the ore carrier's ``/ship/state``: gyro heading and rate, rudder angle and rate.
+JOINT_NAMES = ("yaw", "rudder")
 
 
 @dataclass(frozen=True)
@@ -406,7 +410,7 @@ class OreCarrier:
     params: OreCarrierParams
     disturbance: Optional[HarmonicSum] = None
     name: str = "ore_carrier"
-    joint_names: tuple[str, ...] = ("yaw", "rudder")
+    joint_names: tuple[str, ...] = JOINT_NAMES
     command_names: tuple[str, ...] = ("rudder",)
     steering_joint: str = "rudder"
 

@@ -1,18 +1,30 @@
-"""What the plant node needs from a vessel model, and loading vessels by name from ``config/vessels``.
+"""Vessels by name (``config/vessels``): particulars without the model, the model for the plant.
 
-A vessel is a frozen dataclass holding its parameters and any realised (seeded) disturbance. The
-plant node only calls the methods of :class:`Vessel`; it never looks inside the model.
+- :func:`vessel_info` reads a vessel file into a :class:`VesselInfo`: what the rest of the graph
+  needs to know about a ship (joints, actuators, the steering actuator and its limit, control
+  period, time scale, the bridge it sails with). It validates the whole file but builds no model,
+  so the autopilot and bringup never load the cruise ship's hydrodynamics.
+- :func:`load_vessel` builds the model a plant integrates (a :class:`Vessel`): done once per run,
+  in the plant's process, and by scripts that simulate without the graph.
+
+A vessel file names its ``model`` (the one place a model is chosen by name: :data:`MODELS`) and
+its ``bridge``: the controllers, gains and controller settings it sails with unless a scenario
+says otherwise, so no vessel ever runs another's gains.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Protocol
+from pathlib import Path
+from typing import Any, Callable, Literal, Optional, Protocol
 
 import numpy as np
 
-from ship_bridge.config import ConfigError, load, read_yaml, resolve
+from ship_base.config import ConfigError, load, read_yaml, resolve, setting
+from ship_msgs import topics as T
+
+#: The controllers a scenario or a vessel's bridge may name (from the contract's declarations).
+ControllerName = Literal[tuple(T.CONTROLLERS)]  # type: ignore[valid-type]
 
 
 class Vessel(Protocol):
@@ -58,6 +70,85 @@ class Vessel(Protocol):
 
 
 @dataclass(frozen=True)
+class BridgeDefaults:
+    """The bridge a vessel sails with (vessel file, block ``bridge``), unless a scenario says otherwise.
+
+    Attributes
+    ----------
+    controllers : tuple of str
+        Controller nodes of a live run of this vessel.
+    gains : str
+        Autopilot gains in ``config/gains``.
+    autopilot : str
+        Autopilot settings in ``config/autopilot``.
+    stabilizer : str
+        Stabilizer design in ``config/stabilizer``.
+    """
+
+    controllers: tuple[ControllerName, ...] = setting("controllers", default=(T.AUTOPILOT,))
+    gains: str = setting("gains", expect="a gains name from config/gains", default="default")
+    autopilot: str = setting("autopilot", expect="a settings name from config/autopilot", default="default")
+    stabilizer: str = setting("stabilizer", expect="a design name from config/stabilizer", default="default")
+
+    def __post_init__(self) -> None:
+        resolve(self.gains, "gains")
+        resolve(self.autopilot, "autopilot")
+        if T.STABILIZER in self.controllers:
+            resolve(self.stabilizer, "stabilizer")
+
+
+@dataclass(frozen=True)
+class VesselInfo:
+    """A vessel's particulars, read from its file without building its model.
+
+    Attributes
+    ----------
+    name : str
+        The vessel file's stem.
+    model : str
+        The ``model`` key of the file.
+    joint_names, command_names : tuple of str
+        As in :class:`Vessel`.
+    steering_joint : str
+        The actuator the autopilot commands.
+    steering_limit : float
+        Its angle limit [rad].
+    sample_period : float
+        Control period [s].
+    time_scale : float
+        L/U [s] (inf at zero speed).
+    energy_loss : EnergyLossCoefficients or None
+        Paper 1's resistance coefficients, where the vessel has them.
+    speed_kn : float or None
+        Forward speed [kn] where the model is speed dependent.
+    bridge : BridgeDefaults
+    params : object
+        The validated parameters dataclass of the file.
+    """
+
+    name: str
+    model: str
+    joint_names: tuple[str, ...]
+    command_names: tuple[str, ...]
+    steering_joint: str
+    steering_limit: float
+    sample_period: float
+    time_scale: float
+    energy_loss: Any
+    speed_kn: Optional[float]
+    bridge: BridgeDefaults
+    params: Any
+
+    @property
+    def models_roll(self) -> bool:
+        return "roll" in self.joint_names
+
+    def actuators_of(self, role: str) -> tuple[str, ...]:
+        """The actuators controller ``role`` commands on this vessel (empty: nothing to command)."""
+        return T.CONTROLLERS[role].actuators(self.steering_joint, self.command_names)
+
+
+@dataclass(frozen=True)
 class VesselContext:
     """What a scenario adds to a vessel file: seed, disturbances, speed.
 
@@ -79,53 +170,142 @@ class VesselContext:
     speed_kn: Optional[float] = None
 
 
-VesselBuilder = Callable[[dict[str, Any], str, str, VesselContext], Vessel]
+def _ore_carrier_info(data: dict[str, Any], where: str, name: str, speed_kn: Optional[float]) -> tuple[Any, dict[str, Any]]:
+    from ship_sim.ore_carrier import JOINT_NAMES, OreCarrierParams
+
+    if speed_kn is not None:
+        raise ConfigError(f"{where} the ore carrier of paper 1 has no speed_kn model (its speed is speed_m_s in the vessel file)")
+    p = load(OreCarrierParams, data, where)
+    return p, dict(joint_names=JOINT_NAMES, command_names=("rudder",), steering_joint="rudder", steering_limit=p.steering.angle_limit,
+                   sample_period=p.sample_period, time_scale=p.time_scale, energy_loss=p.energy_loss, speed_kn=None)
 
 
-def _build_ore_carrier(data: dict[str, Any], where: str, name: str, ctx: VesselContext) -> Vessel:
-    from ship_sim.ore_carrier import OreCarrier, OreCarrierParams
+def _cruise_ship_info(data: dict[str, Any], where: str, name: str, speed_kn: Optional[float]) -> tuple[Any, dict[str, Any]]:
+    from ship_base.units import KNOT
+    from ship_sim.cruise.params import COMMAND_NAMES, JOINT_NAMES, STEERING_JOINT, CruiseShipParams
 
-    for field_name in ("waves", "speed_kn"):
-        if getattr(ctx, field_name) is not None:
-            raise ConfigError(f"{where} the ore carrier of paper 1 has no {field_name} model; remove it from the scenario")
-    params = load(OreCarrierParams, data, where)
+    p = load(CruiseShipParams, data if speed_kn is None else {**data, "speed_kn": speed_kn}, where)
+    return p, dict(joint_names=JOINT_NAMES, command_names=COMMAND_NAMES, steering_joint=STEERING_JOINT, steering_limit=p.pods.angle_limit,
+                   sample_period=p.sample_period, time_scale=p.hull.length / p.speed if p.speed > 0 else float("inf"),
+                   energy_loss=None, speed_kn=p.speed / KNOT)
+
+
+def _build_ore_carrier(info: VesselInfo, ctx: VesselContext, where: str) -> Vessel:
+    from ship_sim.ore_carrier import OreCarrier
+
     disturbance = None if ctx.yaw_disturbance is None else ctx.yaw_disturbance.realise(ctx.seed)
-    return OreCarrier(params=params, disturbance=disturbance, name=name)
+    return OreCarrier(params=info.params, disturbance=disturbance, name=info.name)
 
 
-def _build_cruise_ship(data: dict[str, Any], where: str, name: str, ctx: VesselContext) -> Vessel:
+def _build_cruise_ship(info: VesselInfo, ctx: VesselContext, where: str) -> Vessel:
     from ship_sim.cruise.vessel import build_cruise_ship
 
-    if ctx.yaw_disturbance is not None:
-        raise ConfigError(f"{where} the cruise ship is disturbed by its waves, not by a yaw_disturbance; remove it from the scenario")
-    return build_cruise_ship(data, where, ctx.seed, ctx.waves, name=name, speed_kn=ctx.speed_kn)
+    return build_cruise_ship(info.params, ctx.seed, ctx.waves, name=info.name)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A vessel model by its ``model`` key: how to read its particulars, how to build it, what it can be disturbed by.
+
+    ``unsupported`` maps a :class:`VesselContext` field the model does not have to the reason.
+    """
+
+    particulars: Callable[[dict[str, Any], str, str, Optional[float]], tuple[Any, dict[str, Any]]]
+    build: Callable[[VesselInfo, VesselContext, str], Vessel]
+    unsupported: dict[str, str]
 
 
 #: Vessel models by the ``model`` key of a vessel file: the one place a model is chosen by name.
-BUILDERS: dict[str, VesselBuilder] = {"nomoto_ore_carrier": _build_ore_carrier, "bem_cruise_ship": _build_cruise_ship}
+MODELS: dict[str, Model] = {
+    "nomoto_ore_carrier": Model(_ore_carrier_info, _build_ore_carrier, {"waves": "the ore carrier of paper 1 has no waves model"}),
+    "bem_cruise_ship": Model(_cruise_ship_info, _build_cruise_ship,
+                             {"yaw_disturbance": "the cruise ship is disturbed by its waves, not by a yaw_disturbance"}),
+}
 
 
-def load_vessel(name_or_path: str | Path, context: VesselContext = VesselContext()) -> Vessel:
-    """Load ``config/vessels/<name>.yaml`` (or a path) and build the vessel it describes.
+def check_context(info: VesselInfo, context: VesselContext, where: str = "") -> None:
+    """Refuse a scenario setting the vessel's model does not have.
+
+    Raises
+    ------
+    ConfigError
+    """
+    for name, reason in MODELS[info.model].unsupported.items():
+        if getattr(context, name) is not None:
+            raise ConfigError(f"{where or info.name + ':'} {reason}; remove {name} from the scenario")
+
+
+def read_vessel_file(name_or_path: str | Path) -> tuple[Path, str, dict[str, Any], dict[str, Any]]:
+    """``(path, model, bridge mapping, parameter mapping)`` of a vessel file, the model name checked.
+
+    The parameter mapping is what the model's parameters dataclass loads (scripts that vary a
+    parameter edit it and load it themselves).
+    """
+    path = resolve(name_or_path, "vessels")
+    data = read_yaml(path)
+    if not isinstance(data, dict) or "model" not in data:
+        raise ConfigError(f"{path}: expected a mapping with a 'model' key (one of: {', '.join(sorted(MODELS))})")
+    data = dict(data)
+    model = data.pop("model")
+    if model not in MODELS:
+        raise ConfigError(f"{path}: model: unknown vessel model {model!r}; expected one of: {', '.join(sorted(MODELS))}")
+    return path, model, data.pop("bridge", None) or {}, data
+
+
+def vessel_info(name_or_path: str | Path, speed_kn: Optional[float] = None) -> VesselInfo:
+    """Read and validate ``config/vessels/<name>.yaml`` (or a path) without building the model.
 
     Parameters
     ----------
     name_or_path : str or Path
-        Vessel name or file.
+    speed_kn : float, optional
+        Speed override [kn] (speed-dependent models only).
+
+    Raises
+    ------
+    ConfigError
+        Unknown vessel, missing file, unknown ``model``, invalid parameters or bridge defaults.
+    """
+    path, model, bridge_data, data = read_vessel_file(name_or_path)
+    bridge = load(BridgeDefaults, bridge_data, f"{path}: bridge")
+    params, fields = MODELS[model].particulars(data, f"{path}:", path.stem, speed_kn)
+    info = VesselInfo(name=path.stem, model=model, bridge=bridge, params=params, **fields)
+    for role in bridge.controllers:
+        if not info.actuators_of(role):
+            raise ConfigError(f"{path}: bridge: controllers: the {role} has nothing to command on this vessel "
+                              f"(it owns {list(T.CONTROLLERS[role].owns)}; the vessel's actuators are {list(info.command_names)})")
+    return info
+
+
+def load_vessel(name_or_path: str | Path | VesselInfo, context: VesselContext = VesselContext()) -> Vessel:
+    """Build the vessel model of ``config/vessels/<name>.yaml`` (or a path, or its :class:`VesselInfo`).
+
+    Parameters
+    ----------
+    name_or_path : str, Path or VesselInfo
     context : VesselContext
         Seed, disturbances and speed from the scenario.
 
     Raises
     ------
     ConfigError
-        Unknown vessel name, missing file, unknown ``model``, invalid parameters, or a scenario
-        setting the model does not have.
+        See :func:`vessel_info`; also a scenario setting the model does not have.
     """
-    path = resolve(name_or_path, "vessels")
-    data = read_yaml(path)
-    if not isinstance(data, dict) or "model" not in data:
-        raise ConfigError(f"{path}: expected a mapping with a 'model' key (one of: {', '.join(sorted(BUILDERS))})")
-    model = data.pop("model")
-    if model not in BUILDERS:
-        raise ConfigError(f"{path}: model: unknown vessel model {model!r}; expected one of: {', '.join(sorted(BUILDERS))}")
-    return BUILDERS[model](data, f"{path}:", path.stem, context)
+    info = name_or_path if isinstance(name_or_path, VesselInfo) else vessel_info(name_or_path, context.speed_kn)
+    check_context(info, context)
+    return MODELS[info.model].build(info, context, f"{info.name}:")
+
+
+def load_cruise_ship(name_or_path: str = "cruise_ship", seed: int = 0, waves_config: Any = None, speed_kn: Optional[float] = None):
+    """Convenience for scripts and tests: :func:`load_vessel` of a cruise-ship file, as a ``CruiseShip``."""
+    from ship_sim.cruise.vessel import CruiseShip
+
+    vessel = load_vessel(name_or_path, VesselContext(seed=seed, waves=waves_config, speed_kn=speed_kn))
+    if not isinstance(vessel, CruiseShip):
+        raise ConfigError(f"{name_or_path}: expected a cruise-ship vessel file (model: bem_cruise_ship)")
+    return vessel
+
+
+def load_model(speed_kn: Optional[float] = None, name_or_path: str = "cruise_ship"):
+    """The ``CruiseShipModel`` of the vessel file at ``speed_kn`` (default: the file's speed)."""
+    return load_cruise_ship(name_or_path, speed_kn=speed_kn).model

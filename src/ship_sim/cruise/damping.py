@@ -25,7 +25,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ship_bridge.config import DEG, setting
+from ship_base.config import setting
+
+from ship_base.units import DEG
 from ship_sim.cruise.hull import G, HullParams
 
 KINEMATIC_VISCOSITY = 1.14e-6  # sea water at 15 C [m^2/s] (ITTC)

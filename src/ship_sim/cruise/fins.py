@@ -27,7 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ship_bridge.config import DEG, ConfigError, setting
+from ship_base.config import ConfigError, setting
+
+from ship_base.units import DEG
 
 
 @dataclass(frozen=True)

@@ -25,9 +25,8 @@ from dataclasses import asdict, dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.integrate import quad
 
-from ship_bridge.config import ConfigError, setting
+from ship_base.config import ConfigError, setting
 
 G = 9.81  # gravity [m/s^2]
 
@@ -93,6 +92,8 @@ class HullParams:
         fm = 0.5 * sum(a / (a + 1.0) for a in (self.waterline_exponent_fore, self.waterline_exponent_aft))
         # first moment of f about midship over xi in [-1, 1], divided by 2
         mom = 0.5 * ((0.5 - 1.0 / (self.waterline_exponent_fore + 2.0)) - (0.5 - 1.0 / (self.waterline_exponent_aft + 2.0)))
+        from scipy.integrate import quad
+
         f3 = 0.5 * sum(quad(lambda s, a=a: (1.0 - s**a) ** 3, 0.0, 1.0)[0] for a in (self.waterline_exponent_fore, self.waterline_exponent_aft))
         cm = math.gamma(1.0 + 1.0 / n) ** 2 / math.gamma(1.0 + 2.0 / n)
         zg = quad(lambda s: s * (1.0 - s**n) ** (1.0 / n), 0.0, 1.0)[0] / cm

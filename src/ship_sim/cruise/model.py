@@ -25,62 +25,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
 
-from ship_bridge.config import CONFIG_DIR, ConfigError, setting
 from ship_sim.cruise import fins, pods
-from ship_sim.cruise.damping import RollDamping, RollDampingParams, roll_damping
-from ship_sim.cruise.hull import G, HullParams
+from ship_sim.cruise.damping import RollDamping, roll_damping
+from ship_sim.cruise.hull import HullParams
 from ship_sim.cruise.hydro import HydroDatabase, load_database
 from ship_sim.cruise.memory import FluidMemory, fit_memory
-from ship_sim.cruise.pods import KNOT
+from ship_sim.cruise.params import CruiseShipParams
 from ship_sim.integrate import rk4_substeps
 
 V, P, R, PHI, PSI, ALPHA, DELTA_DOT, DELTA, Y = range(9)
 N_BASE = 9
 STATE_NAMES = ("v", "p", "r", "phi", "psi", "alpha", "delta_dot", "delta", "y")
 NU = slice(0, 3)
-
-
-@dataclass(frozen=True)
-class CruiseShipParams:
-    """Parameters of the cruise ship (``config/vessels/cruise_ship.yaml``).
-
-    Attributes
-    ----------
-    hull : HullParams
-    roll_damping : RollDampingParams
-    fins : FinParams
-    pods : PodParams
-    speed : float
-        Forward speed U [m/s] (YAML in knots; the paper uses 23 and 7 kn).
-    hydro_database : str
-        Database file, relative to ``config/hydro`` or absolute.
-    memory_tolerance : float
-        Target relative error of the fluid-memory fit.
-    sample_period : float
-        Control period [s].
-    substeps : int
-        RK4 sub-steps per control period.
-    """
-
-    hull: HullParams = setting("hull")
-    roll_damping: RollDampingParams = setting("roll_damping")
-    fins: fins.FinParams = setting("fins")
-    pods: pods.PodParams = setting("pods")
-    speed: float = setting("speed_kn", scale=KNOT, lo=0.0, hi=35.0, expect="a forward speed in knots")
-    hydro_database: str = setting("hydro_database", expect="a database file name in config/hydro")
-    memory_tolerance: float = setting("memory_fit_tolerance", lo=0.001, hi=0.2, expect="a relative fit tolerance", default=0.02)
-    sample_period: float = setting("sample_period_s", lo=0.001, hi=1.0, expect="a control period in s", default=0.1)
-    substeps: int = setting("substeps", lo=1, hi=100, expect="a number of RK4 sub-steps", default=2)
-
-    @property
-    def database_path(self) -> Path:
-        p = Path(self.hydro_database)
-        return p if p.is_absolute() else CONFIG_DIR / "hydro" / p
 
 
 def manoeuvring_damping(hull: HullParams, speed: float) -> np.ndarray:

@@ -36,9 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ship_bridge.config import DEG, ConfigError, setting
+from ship_base.config import ConfigError, setting
 
-KNOT = 1852.0 / 3600.0
+from ship_base.units import DEG, KNOT
+
 
 
 @dataclass(frozen=True)

@@ -10,16 +10,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Optional
+from typing import Optional
 
 import numpy as np
 
-from ship_bridge.config import ConfigError, load
-from ship_sim.cruise.model import (ALPHA, DELTA, DELTA_DOT, N_BASE, P, PHI, PSI, R, V, CruiseShipModel, CruiseShipParams, PlantInput,
+from ship_base.config import ConfigError
+from ship_sim.cruise.model import (ALPHA, DELTA, DELTA_DOT, P, PHI, PSI, R, V, CruiseShipModel, PlantInput,
                                    Y, build_model, derivatives)
 from ship_sim.cruise.period_map import FastStep
-from ship_sim.cruise.pods import KNOT  # noqa: F401  (re-exported for speed conversions)
-from ship_sim.cruise.waves import WaveField, WavesConfig, realise
+from ship_sim.cruise.params import COMMAND_NAMES, JOINT_NAMES, STEERING_JOINT, CruiseShipParams, WavesConfig
+from ship_sim.cruise.waves import WaveField, realise
 from ship_sim.integrate import rk4_substeps
 
 
@@ -34,9 +34,9 @@ class CruiseShip:
     model: CruiseShipModel
     waves: Optional[WaveField] = None
     name: str = "cruise_ship"
-    joint_names: tuple[str, ...] = ("sway", "roll", "yaw", "fin", "pod")
-    command_names: tuple[str, ...] = ("fin", "pod")
-    steering_joint: str = "pod"  # the pods steer; the autopilot commands them
+    joint_names: tuple[str, ...] = JOINT_NAMES
+    command_names: tuple[str, ...] = COMMAND_NAMES
+    steering_joint: str = STEERING_JOINT  # the pods steer; the autopilot commands them
 
     energy_loss = None  # paper 1's resistance coefficients are the ore carrier's: no J for this hull
 
@@ -129,53 +129,26 @@ class CruiseShip:
         return position, velocity
 
 
-def build_cruise_ship(data: dict[str, Any], where: str, seed: int, waves_config: Optional[WavesConfig] = None,
-                      name: str = "cruise_ship", speed_kn: Optional[float] = None) -> CruiseShip:
-    """Build the vessel from a YAML mapping (without its ``model`` key).
+def build_cruise_ship(params: CruiseShipParams, seed: int, waves_config: Optional[WavesConfig] = None,
+                      name: str = "cruise_ship") -> CruiseShip:
+    """Build the vessel from its validated parameters (:func:`ship_sim.vessel.load_vessel` calls this).
 
     Parameters
     ----------
-    data : dict
-        The vessel file's mapping (``config/vessels/cruise_ship.yaml`` minus ``model``).
-    where : str
-        File name for error messages.
+    params : CruiseShipParams
     seed : int
         Seed of the random wave phases.
     waves_config : WavesConfig, optional
         Scenario waves; None for calm water.
     name : str
         Vessel name.
-    speed_kn : float, optional
-        Override of ``speed_kn`` [kn].
 
     Raises
     ------
     ConfigError, HydroDatabaseError, FrequencyRangeError
     """
-    if speed_kn is not None:
-        data = {**data, "speed_kn": speed_kn}
-    params = load(CruiseShipParams, data, where)
     model = build_model(params)
     if waves_config is not None and not isinstance(waves_config, WavesConfig):
-        raise ConfigError(f"{where}: waves must be a WavesConfig, found {type(waves_config).__name__}")
+        raise ConfigError(f"{name}: waves must be a WavesConfig, found {type(waves_config).__name__}")
     waves = None if waves_config is None else realise(waves_config, model.db, model.speed, seed)
     return CruiseShip(model=model, waves=waves, name=name)
-
-
-def load_cruise_ship(name_or_path: str = "cruise_ship", seed: int = 0, waves_config: Optional[WavesConfig] = None,
-                     speed_kn: Optional[float] = None) -> CruiseShip:
-    """Convenience: :func:`ship_sim.vessel.load_vessel` for the cruise ship."""
-    from ship_sim.vessel import VesselContext, load_vessel
-
-    vessel = load_vessel(name_or_path, VesselContext(seed=seed, waves=waves_config, speed_kn=speed_kn))
-    if not isinstance(vessel, CruiseShip):
-        raise ConfigError(f"{name_or_path}: expected a cruise-ship vessel file (model: bem_cruise_ship)")
-    return vessel
-
-
-def load_model(speed_kn: Optional[float] = None, name_or_path: str = "cruise_ship") -> CruiseShipModel:
-    """The :class:`CruiseShipModel` of the vessel file at ``speed_kn`` (default: the file's speed)."""
-    return load_cruise_ship(name_or_path, speed_kn=speed_kn).model
-
-
-__all__ = ["CruiseShip", "build_cruise_ship", "load_cruise_ship", "load_model", "WavesConfig"]

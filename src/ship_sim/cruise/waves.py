@@ -24,51 +24,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
-from ship_bridge.config import DEG, ConfigError, setting
+
 from ship_sim.cruise.hull import G
 from ship_sim.cruise.hydro import HydroDatabase
+from ship_sim.cruise.params import WavesConfig
 from ship_sim.signals import HarmonicSum, random_phase_process
-
-WaveKind = Literal["none", "regular", "irregular"]
-
-
-@dataclass(frozen=True)
-class WavesConfig:
-    """Scenario wave settings (YAML block ``waves`` of a scenario).
-
-    Attributes
-    ----------
-    kind : {"none", "regular", "irregular"}
-    amplitude : float
-        Regular wave amplitude [m].
-    frequency : float
-        Regular wave (absolute) frequency [rad/s].
-    significant_height : float
-        H_s of the ITTC spectrum [m] (sea state 5: 3.25 m).
-    modal_period : float
-        Modal (peak) period T_0 of the ITTC spectrum [s] (sea state 5: 9.7 s).
-    direction : float
-        Propagation direction relative to the bow, clockwise [rad] (90 deg: beam sea from port).
-    components : int
-        Harmonics of the irregular sea.
-    """
-
-    kind: WaveKind = setting("kind", expect="one of none, regular, irregular", default="irregular")
-    amplitude: float = setting("amplitude_m", lo=0.0, hi=10.0, expect="a wave amplitude in m", default=1.0)
-    frequency: float = setting("frequency_rad_s", lo=0.0, hi=10.0, lo_open=True, expect="a wave frequency in rad/s", default=0.3)
-    significant_height: float = setting("significant_height_m", lo=0.0, hi=20.0, expect="a significant wave height in m", default=3.25)
-    modal_period: float = setting("modal_period_s", lo=1.0, hi=30.0, expect="a modal period in s", default=9.7)
-    direction: float = setting("direction_deg", scale=DEG, lo=0.0, hi=180.0, expect="a relative wave direction in deg", default=90.0 * DEG)
-    components: int = setting("components", lo=1, hi=5000, expect="a number of wave components", default=400)
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("none", "regular", "irregular"):
-            raise ConfigError(f"kind: expected one of none, regular, irregular, found {self.kind!r}")
-
 
 def ittc_spectrum(hs: float, t0: float):
     """ITTC two-parameter spectrum S(w) [m^2 s/rad] for H_s [m] and modal period T_0 [s]."""

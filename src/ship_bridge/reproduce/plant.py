@@ -18,8 +18,8 @@ import numpy as np
 from ship_sim.cruise import fins, pods
 from ship_sim.cruise.hull import G
 from ship_sim.cruise.model import ALPHA, DELTA, PHI, PSI, CruiseShipModel, PlantInput, rao, simulate
-from ship_sim.cruise.vessel import load_cruise_ship
-from ship_sim.cruise.waves import WavesConfig, realise
+from ship_sim.vessel import load_cruise_ship
+from ship_sim.cruise.params import WavesConfig
 
 DEG = math.pi / 180.0
 BEAM = 0.5 * math.pi
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="seed of the irregular-wave phases")
     ap.add_argument("--json", action="store_true", help="also print the JSON summary to stdout")
     args = ap.parse_args(argv)
-    from ship_bridge.plotting import headless_pyplot
+    from ship_base.figures import headless_pyplot
 
     plt = headless_pyplot()
 

@@ -81,7 +81,7 @@ def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
 
 
 def _plot_fig3(path: Path, vessel, designs: dict[str, tuple[float, float]], duration: float) -> None:
-    from ship_bridge.plotting import headless_pyplot
+    from ship_base.figures import headless_pyplot
 
     plt = headless_pyplot()
 
@@ -111,7 +111,7 @@ def _sequence_overshoots(tr) -> list[dict[str, float]]:
 
 
 def _plot_fig4(path: Path, vessel, designs: dict[str, tuple[float, float]]) -> dict[str, list]:
-    from ship_bridge.plotting import headless_pyplot
+    from ship_base.figures import headless_pyplot
 
     plt = headless_pyplot()
 

@@ -29,8 +29,9 @@ from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabiliz
 from roll_stabilizer.controller import FwLqrController, step
 from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
-from ship_bridge.config import DEG, read_yaml, resolve
-from ship_bridge.plotting import headless_pyplot
+from ship_base.config import read_yaml, resolve
+from ship_base.units import DEG
+from ship_base.figures import headless_pyplot
 
 T_END = 400.0  # s, paper
 REGULAR_WINDOW = (300.0, 400.0)  # s: steady state after switch-on at 200 s (amplitude = half peak-to-peak)
@@ -62,8 +63,9 @@ class Trace:
 
 
 def _vessel_data(pod_natural_frequency: Optional[float]) -> tuple[dict[str, Any], str]:
-    path = resolve("cruise_ship", "vessels")
-    data = {k: v for k, v in read_yaml(path).items() if k != "model"}
+    from ship_sim.vessel import read_vessel_file
+
+    path, _, _, data = read_vessel_file("cruise_ship")
     if pod_natural_frequency is not None:
         data["pods"] = {**data["pods"], "natural_frequency_rad_s": float(pod_natural_frequency)}
     return data, str(path)
@@ -71,10 +73,12 @@ def _vessel_data(pod_natural_frequency: Optional[float]) -> tuple[dict[str, Any]
 
 def build_ship(speed_kn: float, waves: Any, seed: int, pod_natural_frequency: Optional[float] = None):
     """The node's cruise ship at ``speed_kn`` [kn] in ``waves`` (a ``WavesConfig``), optionally with another pod omega_d [rad/s]."""
+    from ship_base.config import load
+    from ship_sim.cruise.params import CruiseShipParams
     from ship_sim.cruise.vessel import build_cruise_ship
 
     data, where = _vessel_data(pod_natural_frequency)
-    return build_cruise_ship(data, where, seed, waves, speed_kn=speed_kn)
+    return build_cruise_ship(load(CruiseShipParams, {**data, "speed_kn": speed_kn}, where), seed, waves)
 
 
 def simulate(ship, controller: Optional[FwLqrController], switch_on: float, t_end: float = T_END, hold_heading: bool = True) -> Trace:
@@ -160,7 +164,7 @@ def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
     (:func:`roll_stabilizer.analysis.closed_loop_rao`; no saturation).
     """
     from roll_stabilizer.analysis import closed_loop_rao
-    from ship_sim.cruise.waves import WavesConfig
+    from ship_sim.cruise.params import WavesConfig
 
     waves = WavesConfig(kind="regular", amplitude=1.0, frequency=0.3, direction=BEAM)
     rows, traces = [], {}
@@ -197,7 +201,7 @@ class Sea:
 
     def waves(self):
         """The plant's ``WavesConfig`` of this sea, abeam (``BEAM``)."""
-        from ship_sim.cruise.waves import WavesConfig
+        from ship_sim.cruise.params import WavesConfig
 
         return WavesConfig(kind="irregular", significant_height=self.hs, modal_period=self.t0, direction=BEAM)
 

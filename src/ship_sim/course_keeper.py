@@ -22,14 +22,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
-from ship_bridge.config import wrap_to_pi
-
-NS = 1_000_000_000
-
-
-def same_angle(a: Optional[float], b: Optional[float]) -> bool:
-    """Whether two headings [rad] are equal modulo 2 pi (None equals nothing)."""
-    return a is not None and b is not None and abs(float(wrap_to_pi(a - b))) < 1e-9
+from ship_base.units import NS, same_angle
 
 
 @dataclass

@@ -27,16 +27,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
 import tempfile
 from pathlib import Path
 from typing import Sequence
 
 import yaml
 
-from ship_bridge.config import resolve
-from ship_bridge.rosenv import REPO_ROOT
+from ship_base.config import resolve
 
 CASES = {
     "A": ("autopilot only, course held", ["autopilot"], False),
@@ -91,29 +88,19 @@ def roll_rms(t: "np.ndarray", roll: "np.ndarray", window: tuple[float, float] | 
     return math.degrees(float(np.sqrt(np.mean(roll**2))))
 
 
-def _private_domain() -> dict[str, str]:
-    """The environment with a ROS domain of this batch's own, so no other graph on the host joins the runs."""
+def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name: str) -> dict:
+    """One bringup run of the base scenario with these controllers, turning or not; returns its summary.
+
+    On a ROS domain of this batch's own, so no other graph on the host joins the runs.
+    """
     import os
 
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(150 + os.getpid() % 50)
-    return env
+    from ship_bridge.run import run_scenario
 
-
-def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name: str) -> dict:
-    """One bringup run of the base scenario with these controllers, turning or not; returns its summary."""
-    scenario = dict(base, controllers=controllers)
+    scenario = dict(base, controllers=controllers, name=name)
     if not turn:
         scenario["setpoints"] = [s for s in base["setpoints"] if s["course_deg"] == base["setpoints"][0]["course_deg"]]
-    path = workdir / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(scenario))
-    out = workdir / f"{name}.json"
-    cmd = [sys.executable, str(REPO_ROOT / "scripts" / "bringup.py"), "--scenario", str(path), "--log-dir", str(workdir / "logs"),
-           "--summary-json", str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=_private_domain())
-    if proc.returncode != 0:
-        raise RuntimeError(f"case {name} failed:\n{proc.stdout}\n{proc.stderr}")
-    return json.loads(out.read_text())
+    return run_scenario(scenario, log_dir=workdir / "logs", domain_id=150 + os.getpid() % 50).check().summary
 
 
 def run_seed(base: dict, seed: int, workdir: Path) -> dict:
@@ -155,7 +142,7 @@ def turn_budget(base: dict) -> dict:
     from roll_stabilizer.config import load_stabilizer_config
     from ship_autopilot.reference import DEG_PER_MIN
     from ship_autopilot.supervision import AutopilotConfig
-    from ship_bridge.config import load_file
+    from ship_base.config import load_file
     from ship_sim.cruise.model import linear_model
     from ship_sim.vessel import VesselContext, load_vessel
 
@@ -167,7 +154,7 @@ def turn_budget(base: dict) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from roll_stabilizer.reproduce import mean_sd
+    from ship_bridge.reproduce.roll import mean_sd
 
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")

@@ -11,25 +11,41 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
-import numpy as np
 import yaml
 
-from ship_bridge.rosenv import REPO_ROOT
-
-CONFIG_DIR = REPO_ROOT / "config"
-DEG = math.pi / 180.0
-
-
-def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap an angle [rad] to [-pi, pi): the shortest way round."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
-
 T = TypeVar("T")
+
+#: Python package under which ``config/`` is installed (pyproject maps it onto the folder, so an
+#: editable install reads the checkout's files and a wheel carries a copy).
+CONFIG_PACKAGE = "ship_config"
+
+
+def _find_config_dir() -> Path:
+    """The ``config/`` folder: ``$SHIP_BRIDGE_CONFIG_DIR``, else the checkout beside ``src/``, else the installed copy."""
+    import importlib.util
+    import os
+
+    override = os.environ.get("SHIP_BRIDGE_CONFIG_DIR")
+    if override:
+        return Path(override)
+    checkout = Path(__file__).resolve().parents[2] / "config"
+    if (checkout / "vessels").is_dir():
+        return checkout
+    spec = importlib.util.find_spec(CONFIG_PACKAGE)
+    for location in (spec.submodule_search_locations or []) if spec else []:
+        if (Path(location) / "vessels").is_dir():
+            return Path(location)
+    raise RuntimeError(f"ship-bridge configuration not found: no {checkout} and no installed package {CONFIG_PACKAGE!r} "
+                       "(set SHIP_BRIDGE_CONFIG_DIR to the config/ folder)")
+
+
+CONFIG_DIR = _find_config_dir()
 
 
 class ConfigError(ValueError):
@@ -183,15 +199,42 @@ def load(cls: type[T], data: Any, where: str = "config") -> T:
         raise ConfigError(f"{where.rstrip(':')}: {exc}") from None
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader reading numbers as YAML 1.2 does: ``1e3`` and ``2E-4`` are floats, not strings.
+
+    (YAML 1.1, PyYAML's default, wants a dot and a signed exponent, ``1.0e+3``.)
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                 |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                 |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                 |[-+]?\.(?:inf|Inf|INF)
+                 |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str, where: str = "YAML") -> Any:
+    """Parse YAML text (numbers as in YAML 1.2); syntax problems become :class:`ConfigError` naming ``where``."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{where}: not valid YAML ({exc})") from None
+
+
 def read_yaml(path: str | Path) -> Any:
     """Parse a YAML file, turning I/O and syntax problems into :class:`ConfigError`."""
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{p}: no such configuration file")
     try:
-        return yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML ({exc})") from None
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{p}: cannot be read ({exc})") from None
+    return parse_yaml(text, str(p))
 
 
 def load_file(cls: type[T], path: str | Path) -> T:

@@ -34,6 +34,8 @@ class AlarmName:
     REJECTED_INPUT = "rejected_input"
     NO_VALID_GAINS = "no_valid_gains"
     CONTROLLER_LOST = "controller_lost"
+    TIME_JUMP = "time_jump"
+    FOREIGN_PUBLISHER = "foreign_publisher"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,168 @@
+"""The autopilot's behaviour between messages, ROS-free: engagement, course, stamps, gyro watchdog, alarms.
+
+:class:`AutopilotCore` is fed the events the node sees (connected, a setpoint, a gyro state, a
+state that failed validation) and returns what to publish. The rules (README, faults table):
+
+- **Engagement**: the autopilot starts listening to the gyro once its command reaches its readers;
+  a restarted one also waits for the course in force (the plant's console re-sends it to a silent
+  autopilot), up to ``engage_wait`` wall seconds. Without an order it then holds the heading it
+  first sees, as a commercial autopilot does when engaged.
+- **Course**: a valid setpoint is in force at once; a changed course is announced (a flood of one
+  value is announced once). An invalid one is counted, alarmed and ignored.
+- **Stamps**: gyro time only goes forward, by at most ``max_gap`` per state; an outlier is
+  refused and answered with the held command; a new timeline (a restarted plant, a stall) is
+  taken after a few agreeing stamps, with the ``time_jump`` alarm naming the cause
+  (:class:`ship_base.stamps.Timeline`).
+- **Gyro watchdog**: an invalid state is answered with the last command; once no valid state has
+  come for ``gyro_timeout`` of sim time, midships and ``gyro_timeout`` (a ship with a dead gyro
+  goes straight instead of circling on a held helm). Sim time is the states' own stamps: no
+  ``/clock`` is read, so no message on it can stop or steer the autopilot.
+- Every state is answered (lockstep waits for it), stamped with the state's stamp.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
+from ship_autopilot.supervision import AutopilotConfig, Supervisor
+from ship_base.alarms import AlarmName, Level
+from ship_base.stamps import Timeline
+from ship_base.units import NS, wrap_to_pi
+
+ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in force before engaging (default)
+MAX_GAP = 60.0  # s of sim time between consecutive gyro states before a stamp is an outlier
+
+
+@dataclass(frozen=True)
+class Reply:
+    """What the node publishes after an event: a command (stamped) and/or a course to announce."""
+
+    command: Optional[float] = None  # steering command [rad]
+    stamp_ns: int = 0
+    announce: Optional[float] = None  # course now steered [rad], when it changed
+
+
+class AutopilotCore:
+    """The autopilot between messages (see the module docstring).
+
+    Parameters
+    ----------
+    gains : PDGains or None
+        None: no valid gains; the autopilot commands midships and raises ``no_valid_gains``.
+    steering_limit : float
+        Command limit [rad].
+    config : AutopilotConfig
+    sample_period : float
+        Control period [s] (the reference model advances by it on each state).
+    engage_wait : float
+        Wall seconds to wait, once connected, for the course in force before engaging on the
+        present heading.
+    """
+
+    def __init__(self, gains: Optional[PDGains], steering_limit: float, config: AutopilotConfig = AutopilotConfig(),
+                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT):
+        self.gains = gains
+        self.limit = steering_limit
+        self.config = config
+        self.dt = sample_period
+        self.engage_wait = engage_wait
+        self.sup = Supervisor(config)
+        self.timeline = Timeline(max_gap=MAX_GAP)
+        self.reference: Optional[CourseReference] = None
+        self.setpoint: Optional[float] = None
+        self.heading: Optional[float] = None  # last valid gyro heading [rad]
+        self.last_command = 0.0
+        self.now_ns = 0  # sim time of the last accepted stamp
+        self._matched_at: Optional[float] = None
+        self._resync_at: Optional[float] = None
+        if gains is None:
+            self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
+
+    @property
+    def panel(self):
+        return self.sup.panel
+
+    @property
+    def rejected(self) -> int:
+        return self.sup.rejected
+
+    # ---- engagement ----------------------------------------------------------------------
+    def may_listen(self, now: float, matched: bool, waiting: bool = True) -> bool:
+        """Whether to start reading the gyro at wall time ``now``.
+
+        ``matched``: the command topic has its readers; ``waiting``: wait for the course in force
+        (a graph-started autopilot) rather than engage at once.
+        """
+        if not matched:
+            return False
+        if self._matched_at is None:
+            self._matched_at = now
+        return not waiting or self.setpoint is not None or now - self._matched_at >= self.engage_wait
+
+    # ---- course --------------------------------------------------------------------------
+    def set_course(self, course: float) -> Reply:
+        """A valid setpoint [rad, 0..2 pi): in force at once; announced when it changed."""
+        changed = self.setpoint is None or abs(course - self.setpoint) > 1e-12
+        self.setpoint = course
+        if self.heading is not None:
+            self.sup.on_setpoint(float(wrap_to_pi(self.heading - course)))
+        return Reply(announce=course if changed else None)
+
+    def reject(self, what: str, reason: str) -> None:
+        """An input that failed validation: counted and alarmed; nothing changes."""
+        self.sup.on_rejected(self.now_ns / NS, what, reason)
+
+    # ---- gyro ----------------------------------------------------------------------------
+    def state(self, stamp_ns: int, heading: float, rate: float) -> Reply:
+        """A valid gyro state (heading [rad], rate [rad/s]) stamped ``stamp_ns``: the command that answers it."""
+        verdict = self.timeline.check(stamp_ns)
+        if not verdict.accepted:  # off the timeline: answered, but sim time does not move
+            return self._hold(stamp_ns, verdict.reason)
+        if verdict.resync:
+            self._resynchronised(verdict.reason)
+        now = stamp_ns / NS
+        self.now_ns = stamp_ns
+        self.heading = heading
+        announce = None
+        if self.setpoint is None:
+            announce = self.set_course(heading % (2 * math.pi)).announce  # engage on the present heading
+        self.sup.on_valid_state(now, float(wrap_to_pi(heading - self.setpoint)))
+        if self.reference is None:
+            self.reference = CourseReference(heading)
+        if self.gains is None:
+            command = 0.0
+        else:
+            command, self.reference = autopilot_command(heading, rate, self.setpoint, self.reference, self.gains, self.limit,
+                                                        self.config.turn_rate, self.dt)
+        self.last_command = command
+        self._tick(now)
+        return Reply(command=command, stamp_ns=stamp_ns, announce=announce)
+
+    def invalid_state(self, stamp_ns: int, reason: str) -> Reply:
+        """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""
+        verdict = self.timeline.check(stamp_ns)
+        if not verdict.accepted:
+            return self._hold(stamp_ns, f"{reason}; {verdict.reason}")
+        if verdict.resync:
+            self._resynchronised(verdict.reason)
+        self.now_ns = stamp_ns
+        return self._hold(stamp_ns, reason)
+
+    def _hold(self, stamp_ns: int, reason: str) -> Reply:
+        self.sup.on_rejected(self.now_ns / NS, "gyro state", reason)
+        command = 0.0 if self.sup.gyro_stale(self.now_ns / NS) else self.last_command
+        self.last_command = command
+        return Reply(command=command, stamp_ns=stamp_ns)
+
+    def _resynchronised(self, cause: str) -> None:
+        self.panel.raise_(AlarmName.TIME_JUMP, cause, Level.WARN)
+        self._resync_at = self.timeline.last / NS
+
+    def _tick(self, now: float) -> None:
+        self.sup.tick(now)
+        if self._resync_at is not None and now - self._resync_at >= self.config.rejected_clear:
+            self.panel.clear(AlarmName.TIME_JUMP, f"gyro time steady for {self.config.rejected_clear:g} s")
+            self._resync_at = None

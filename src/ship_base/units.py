@@ -1,0 +1,28 @@
+"""Units and angles, in one place: the project computes in SI and radians; these convert at the edges.
+
+Names say their direction: ``DEG`` is radians per degree (``30 * DEG`` is 30 deg in rad), ``KNOT``
+metres per second per knot, ``NS`` nanoseconds per second (stamps are integer nanoseconds of sim
+time; ``t_ns / NS`` is seconds).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+DEG = math.pi / 180.0  #: rad per deg
+KNOT = 1852.0 / 3600.0  #: (m/s) per kn
+NS = 1_000_000_000  #: ns per s (an integer, so stamp arithmetic stays exact)
+DEG_PER_MIN = DEG / 60.0  #: (rad/s) per (deg/min), the unit of a rate of turn on the bridge
+
+
+def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap an angle [rad] to [-pi, pi): the shortest way round."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def same_angle(a: Optional[float], b: Optional[float]) -> bool:
+    """Whether two headings [rad] are equal modulo 2 pi (None equals nothing)."""
+    return a is not None and b is not None and abs(float(wrap_to_pi(a - b))) < 1e-9

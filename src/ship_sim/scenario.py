@@ -1,0 +1,190 @@
+"""Scenarios: a vessel, its initial state, a setpoint schedule, disturbances, duration and seed; and the run.
+
+``config/scenarios/NAME.yaml`` is loaded into :class:`Scenario`. Times are seconds of sim time
+from the start; courses are compass degrees (human edge) and become radians here. What a scenario
+leaves out of the bridge (controllers, gains, controller settings) is the vessel's
+(:class:`ship_sim.vessel.BridgeDefaults`), filled in at load.
+
+A :class:`RunSpec` is what bringup hands every node of one graph (a file in the run's log
+directory): the complete scenario, lockstep or live, the real-time factor and the graph's
+identity. Every node reads its part of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+from ship_base.config import ConfigError, load, read_yaml, resolve, setting
+from ship_msgs import topics as T
+
+from ship_base.units import DEG
+from ship_sim.cruise.params import WavesConfig
+from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.vessel import ControllerName, VesselContext, vessel_info
+
+
+@dataclass(frozen=True)
+class SetpointEvent:
+    """At ``time`` [s] the officer sets course ``course`` [rad] (YAML: ``time_s``, ``course_deg``)."""
+
+    time: float = setting("time_s", lo=0.0, expect="a time in s from the start")
+    course: float = setting("course_deg", scale=DEG, lo=-1e6, hi=1e6, expect="a compass course in deg")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete run of the graph.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (file stem), used for the log directory.
+    vessel : str
+        Vessel name in ``config/vessels`` (checked at load).
+    duration : float or None
+        Sim time to run [s]; None runs until stopped (live).
+    seed : int
+        Seed of every random process in the run.
+    initial_heading : float
+        Heading at t = 0 [rad].
+    setpoints : tuple of SetpointEvent
+        Course schedule, in time order.
+    yaw_disturbance : YawDisturbance or None
+        Random yaw-rate disturbance r_d of paper 1, eq. 3.
+    controllers : tuple of str
+        Controller nodes to run (and, in lockstep, to wait for); default the vessel's bridge.
+    gains : str
+        Autopilot gains file in ``config/gains``; default the vessel's.
+    waves : WavesConfig or None
+        Sea state (cruise ship); None for calm water.
+    speed_kn : float or None
+        Ship speed [kn] where the vessel model is speed dependent (cruise ship: 7 or 23).
+    stabilizer : str
+        Stabilizer design file in ``config/stabilizer``; default the vessel's.
+    autopilot : str
+        Autopilot settings (course reference, alarms) in ``config/autopilot``; default the vessel's.
+    """
+
+    vessel: str = setting("vessel", expect="a vessel name from config/vessels")
+    controllers: tuple[ControllerName, ...] = setting("controllers")
+    gains: str = setting("gains", expect="a gains name from config/gains")
+    stabilizer: str = setting("stabilizer", expect="a design name from config/stabilizer")
+    autopilot: str = setting("autopilot", expect="a settings name from config/autopilot")
+    duration: Optional[float] = setting("duration_s", lo=0.0, hi=1e7, lo_open=True, expect="a positive duration in s", default=None)
+    seed: int = setting("seed", lo=0, hi=2**63 - 1, expect="a non-negative integer seed", default=0)
+    initial_heading: float = setting("initial_heading_deg", scale=DEG, lo=-360.0, hi=360.0, default=0.0)
+    setpoints: tuple[SetpointEvent, ...] = setting("setpoints", default=())
+    yaw_disturbance: Optional[YawDisturbance] = setting("yaw_disturbance", default=None)
+    waves: Optional[WavesConfig] = setting("waves", default=None)
+    speed_kn: Optional[float] = setting("speed_kn", lo=0.0, hi=40.0, expect="a ship speed in kn", default=None)
+    name: str = setting("name", default="scenario")
+
+    def __post_init__(self) -> None:
+        resolve(self.vessel, "vessels")  # unknown vessel -> ConfigError listing the known ones
+        resolve(self.gains, "gains")
+        if T.STABILIZER in self.controllers:
+            resolve(self.stabilizer, "stabilizer")
+        resolve(self.autopilot, "autopilot")
+        times = [e.time for e in self.setpoints]
+        if times != sorted(times):
+            raise ConfigError(f"setpoints: expected increasing time_s, found {times}")
+        if len(set(self.controllers)) != len(self.controllers):
+            raise ConfigError(f"controllers: expected each controller once, found {list(self.controllers)}")
+
+    def vessel_context(self) -> VesselContext:
+        """What this scenario adds to its vessel file."""
+        return VesselContext(seed=self.seed, yaw_disturbance=self.yaw_disturbance, waves=self.waves, speed_kn=self.speed_kn)
+
+
+#: Scenario keys a scenario may leave to its vessel's bridge (:class:`ship_sim.vessel.BridgeDefaults`).
+BRIDGE_KEYS = ("controllers", "gains", "autopilot", "stabilizer")
+
+
+def complete(data: dict[str, Any], where: str) -> dict[str, Any]:
+    """A scenario mapping with what it leaves out of the bridge taken from its vessel, checked against the vessel.
+
+    Raises
+    ------
+    ConfigError
+        Unknown vessel, or a controller with nothing to command on it.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where.rstrip(':')}: expected a mapping of keys to values, found {data!r}")
+    if "vessel" not in data:
+        raise ConfigError(f"{where} vessel: missing; expected a vessel name from config/vessels")
+    speed = data.get("speed_kn")
+    info = vessel_info(data["vessel"], speed if isinstance(speed, (int, float)) and not isinstance(speed, bool) else None)
+    out = dict(data)
+    for key in BRIDGE_KEYS:
+        if out.get(key) is None:
+            value = getattr(info.bridge, key)
+            out[key] = list(value) if isinstance(value, tuple) else value
+    for role in out["controllers"] if isinstance(out["controllers"], list) else ():
+        if role in T.CONTROLLERS and not info.actuators_of(role):
+            raise ConfigError(f"{where} controllers: the {role} has nothing to command on {info.name} "
+                              f"(its actuators are {list(info.command_names)})")
+    return out
+
+
+def scenario_data(name_or_path: str | Path, seed: int | None = None) -> tuple[dict[str, Any], str]:
+    """The complete mapping of a scenario file (``seed`` overrides the file's) and where it came from."""
+    path = resolve(name_or_path, "scenarios")
+    data = read_yaml(path)
+    where = f"{path}:"
+    data = complete(data, where)
+    data.setdefault("name", path.stem)
+    if seed is not None:
+        data["seed"] = seed
+    return data, where
+
+
+def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario:
+    """Load a scenario by name (``config/scenarios/NAME.yaml``) or path; ``seed`` overrides the file's."""
+    data, where = scenario_data(name_or_path, seed)
+    return load(Scenario, data, where)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What bringup tells every node of one graph (``<log dir>/run.yaml``).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        Complete (the vessel's defaults filled in).
+    graph_id : str
+        The graph's identity, the prefix of every stamped message's ``frame_id``
+        (:func:`ship_msgs.topics.graph_frame`).
+    lockstep : bool
+        Lockstep (True) or live wall-clock stepping.
+    rtf : float
+        Real-time factor of a live run.
+    """
+
+    scenario: Scenario = setting("scenario")
+    graph_id: str = setting("graph_id", expect="a graph identity (letters, digits, _)")
+    lockstep: bool = setting("lockstep", default=True)
+    rtf: float = setting("rtf", lo=0.0, hi=1e4, lo_open=True, expect="a positive real-time factor", default=1.0)
+
+    def __post_init__(self) -> None:
+        if not self.graph_id.replace("_", "").isalnum():
+            raise ConfigError(f"graph_id: expected letters, digits and _, found {self.graph_id!r}")
+        if self.lockstep and self.scenario.duration is None:
+            raise ConfigError("duration_s: a lockstep run needs a duration; expected a positive duration in s (or run it --live)")
+
+
+def write_run(path: Path, scenario_mapping: dict[str, Any], graph_id: str, lockstep: bool, rtf: float) -> RunSpec:
+    """Validate and write a run file; returns what the nodes will read from it."""
+    import yaml
+
+    doc = {"graph_id": graph_id, "lockstep": lockstep, "rtf": float(rtf), "scenario": scenario_mapping}
+    spec = load(RunSpec, doc, f"{path}:")
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return spec
+
+
+def load_run(path: str | Path) -> RunSpec:
+    """Read a run file written by :func:`write_run`."""
+    return load(RunSpec, read_yaml(path), f"{path}:")
