@@ -61,7 +61,7 @@ def main(argv=None) -> int:
             executor = EventsExecutor()
             executor.add_node(replayer.node)
             rate = "max" if math.isinf(args.rate) else f"{args.rate:g}x"
-            print(f"replay: {len(replayer.messages)} messages on {sorted(replayer.publishers)} at {rate}", file=sys.stderr)
+            print(f"replay: {replayer.count} messages on {sorted(replayer.publishers)} at {rate}", file=sys.stderr)
             result = replayer.run(executor)
         except (ExternalShutdownException, KeyboardInterrupt):
             return 0

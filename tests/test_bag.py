@@ -163,3 +163,62 @@ def test_read_messages_decodes_with_the_logs_schemas_in_log_time_order(tmp_path)
     log = _write_small_log(tmp_path / "run")
     times = [t for _, t, _ in read_messages(log)]
     assert times == sorted(times) and len(times) == 41
+
+
+def _write_log(directory: Path, steps: int) -> Path:
+    """A log of ``steps`` states and clocks, slightly out of log-time order as the recorder writes them."""
+    from ship_msgs import cdr
+
+    w = BagWriter(directory, T.TOPICS, chunk_size=64 * 1024)
+    for k in range(steps):
+        ns = k * 100_000_000
+        w.write(T.CLOCK.name, cdr.encode_clock(ns + 100_000_000), ns + 100_000_000)  # one step ahead, as /clock may arrive
+        w.write(T.STATE.name, cdr.encode_joint_state(ns, "g/base_link_frd", ["yaw", "rudder"], [k * 1e-3, 0.0]), ns)
+    return w.close()
+
+
+def _peak_bytes(log: Path, truncated: bool) -> tuple[int, int]:
+    """Peak Python memory while streaming the log, and the number of messages read."""
+    import tracemalloc
+    import warnings
+
+    from ship_bridge.bag import read_raw
+
+    tracemalloc.start()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        n = sum(1 for _ in read_raw(log, allow_truncated=truncated))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak, n
+
+
+@pytest.mark.parametrize("truncated", [False, True], ids=["complete", "truncated"])
+def test_streaming_reader_memory_does_not_grow_with_the_log(tmp_path, truncated):
+    peaks = {}
+    for steps in (2_000, 20_000):
+        log = _write_log(tmp_path / f"log{steps}", steps)
+        if truncated:
+            f = mcap_file(log)
+            f.write_bytes(f.read_bytes()[: int(f.stat().st_size * 0.9)])  # summary and footer gone: the index-free pass
+        peaks[steps], n = _peak_bytes(log, truncated)
+        assert n > (1.6 if truncated else 2) * steps * 0.9
+    assert peaks[20_000] < 2 * peaks[2_000], peaks  # ten times the log, not ten times the memory
+
+
+@pytest.mark.parametrize("truncated", [False, True], ids=["complete", "truncated"])
+def test_streaming_reader_gives_log_time_order_with_file_order_for_ties(tmp_path, truncated):
+    import warnings
+
+    from ship_bridge.bag import read_raw
+
+    log = _write_log(tmp_path / "log", 3000)
+    if truncated:
+        f = mcap_file(log)
+        f.write_bytes(f.read_bytes()[:-200])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        got = [(m.log_time, m.topic) for m in read_raw(log, allow_truncated=True)]
+    assert [t for t, _ in got] == sorted(t for t, _ in got)
+    # equal log times keep the file order: the clock logged a step ahead, then the state of that time
+    assert got[1:3] == [(100_000_000, T.CLOCK.name), (100_000_000, T.STATE.name)]

@@ -16,13 +16,14 @@ What rosbag2 (Jazzy) expects, checked against its sources (``rosbag2_storage/yam
 - A ``rosbag2`` Metadata record holds ``serialized_metadata`` (the bag information as YAML) and
   ``ROS_DISTRO``, as the rosbag2 MCAP plugin writes on close.
 
-Reading is a streaming pass over the records in file order, so a file without summary or footer
-(a recorder killed by SIGKILL) is readable up to its last complete chunk, and says so.
+Reading streams: a complete file through its chunk index (``mcap``'s reader, one chunk at a time),
+a file without summary or footer (a recorder killed by SIGKILL) in one pass up to its last complete
+chunk, which it says; memory does not grow with the log. A log directory may hold several files
+(``<run>_0.mcap``, ``<run>_1.mcap``, ...), read in order.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import re
 import struct
@@ -247,25 +248,36 @@ class BagWriter:
         }
 
 
-def mcap_file(log: str | Path) -> Path:
-    """The ``.mcap`` file of a log directory (or the file itself).
+def mcap_files(log: str | Path) -> list[Path]:
+    """The ``.mcap`` files of a log, in order (a directory may hold ``<run>_0.mcap``, ``<run>_1.mcap``, ...).
 
     Raises
     ------
     LogError
-        If the path does not exist, the directory holds no ``.mcap``, or the file is empty.
+        If the path does not exist, the directory holds no ``.mcap``, or a file is empty.
     """
     p = Path(log)
     if p.is_dir():
-        files = sorted(p.glob("*.mcap"))
+        def index(f: Path) -> tuple[int, str]:
+            tail = f.stem.rsplit("_", 1)[-1]
+            return (int(tail) if tail.isdigit() else 0, f.name)
+
+        files = sorted(p.glob("*.mcap"), key=index)
         if not files:
             raise LogError(f"{p}: no .mcap file in the log directory")
-        p = files[0]
-    if not p.is_file():
+    elif p.is_file():
+        files = [p]
+    else:
         raise LogError(f"{p}: no such log")
-    if p.stat().st_size == 0:
-        raise LogError(f"{p}: empty file")
-    return p
+    for f in files:
+        if f.stat().st_size == 0:
+            raise LogError(f"{f}: empty file")
+    return files
+
+
+def mcap_file(log: str | Path) -> Path:
+    """The first ``.mcap`` file of a log directory (or the file itself); see :func:`mcap_files`."""
+    return mcap_files(log)[0]
 
 
 def message_class(type_name: str, topic: str = "") -> type:
@@ -331,39 +343,56 @@ class RawMessage:
 
 
 @dataclass(frozen=True)
-class Log:
-    """The readable content of an MCAP log.
+class LogInfo:
+    """What a log holds, without its messages (:func:`scan_log`).
 
     Attributes
     ----------
     path : Path
-        The ``.mcap`` file.
+        The first ``.mcap`` file.
+    files : tuple of Path
+        Every ``.mcap`` file, in order.
     channels : dict
         ``{topic: LogChannel}``.
-    messages : tuple of RawMessage
-        In log-time order; messages with equal log times keep the file (arrival) order, which in
-        lockstep is the causal order (a setpoint before the state it applies to).
+    counts : dict
+        Messages per topic (0 for a channel without messages).
+    start, end : int or None
+        First and last log time [ns]; None without messages.
     truncated : bool
-        The file has no footer: it was read up to its last complete chunk.
+        A file has no footer: it was read up to its last complete chunk.
     problem : str
-        Why reading stopped before a footer ("" for a complete file).
+        Why reading stopped before a footer ("" for complete files).
     records : dict
         MCAP Metadata records by name (``rosbag2``: ``serialized_metadata``, ``ROS_DISTRO``).
     """
 
     path: Path
+    files: tuple[Path, ...]
     channels: dict[str, LogChannel]
-    messages: tuple[RawMessage, ...]
+    counts: dict[str, int]
+    start: Optional[int]
+    end: Optional[int]
     truncated: bool = False
     problem: str = ""
     records: dict[str, dict[str, str]] = field(default_factory=dict)
 
-    def counts(self) -> dict[str, int]:
-        """Messages per topic (every channel, 0 for a channel without messages)."""
-        out = {t: 0 for t in self.channels}
-        for m in self.messages:
-            out[m.topic] += 1
-        return out
+    @property
+    def message_count(self) -> int:
+        return sum(self.counts.values())
+
+
+@dataclass(frozen=True)
+class Log(LogInfo):
+    """A log with its messages in memory (:func:`load_log`): for small logs and tests; use :func:`read_raw` to stream.
+
+    Attributes
+    ----------
+    messages : tuple of RawMessage
+        In log-time order; messages with equal log times keep the file (arrival) order, which in
+        lockstep is the causal order (a setpoint before the state it applies to).
+    """
+
+    messages: tuple[RawMessage, ...] = ()
 
     def select(self, topics: Optional[Iterable[str]]) -> tuple[RawMessage, ...]:
         """Messages of ``topics`` (all if None), in log order."""
@@ -373,31 +402,171 @@ class Log:
         return tuple(m for m in self.messages if m.topic in wanted)
 
 
-def _read_records(path: Path, data: bytes) -> tuple[list, Optional[str]]:
-    """Every record of an MCAP in file order, and why the stream ended early (None at the footer)."""
-    from mcap.exceptions import McapError
-    from mcap.stream_reader import StreamReader
-
-    records: list = []
-    try:
-        for record in StreamReader(io.BytesIO(data), validate_crcs=True).records:
-            records.append(record)
-    except (McapError, struct.error, EOFError) as exc:  # a record cut short or corrupt
-        return records, f"{type(exc).__name__}: {exc}".rstrip(": ")
-    return records, None
+#: Largest disorder of log times in a file read without its index (a truncated one) [ns]: the recorder
+#: logs a message at most one step ahead of the graph's time, so 2 s of sim time is ample.
+REORDER_WINDOW_NS = 2_000_000_000
 
 
-def load_log(log: str | Path, allow_truncated: bool = True) -> Log:
-    """Read an MCAP log (directory or ``.mcap``) in one streaming pass over its records.
+class _File:
+    """One ``.mcap`` file: its header checked, read with its index when complete, else streamed."""
 
-    No summary or index is needed, so a file whose writer was killed (no summary, no footer) is read
-    up to its last complete chunk; a :class:`TruncatedLogWarning` says so.
+    def __init__(self, path: Path):
+        from mcap.exceptions import McapError
+        from mcap.reader import make_reader
 
-    Parameters
-    ----------
-    log : str or Path
-    allow_truncated : bool
-        If False, a truncated file raises instead of warning.
+        self.path = path
+        with open(path, "rb") as f:
+            if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise LogError(f"{path}: not a readable MCAP file (it does not start with the MCAP magic bytes)")
+            f.seek(-len(MCAP_MAGIC), 2)
+            self.ends_with_magic = f.read() == MCAP_MAGIC and path.stat().st_size > 2 * len(MCAP_MAGIC)
+        self.summary = None
+        if self.ends_with_magic:
+            try:
+                with open(path, "rb") as f:
+                    reader = make_reader(f, validate_crcs=True)
+                    self.profile = reader.get_header().profile
+                    self.summary = reader.get_summary()
+                    self.metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            except (McapError, struct.error, EOFError, ValueError) as exc:
+                raise LogError(f"{path}: corrupt MCAP file: it has a footer but cannot be read ({type(exc).__name__}: {exc})") from None
+        if self.summary is None or not self.summary.chunk_indexes:
+            self.summary = None
+            self.profile, self.metadata, self.problem = self._stream_header()
+        else:
+            self.problem = None
+        if self.profile != "ros2":
+            raise LogError(f"{path}: MCAP profile is {self.profile!r}, expected 'ros2' (not a ROS 2 log)")
+
+    def _records(self):
+        """Every record in file order and, at the end, why the stream stopped (None at the footer)."""
+        from mcap.exceptions import McapError
+        from mcap.records import Footer
+        from mcap.stream_reader import StreamReader
+
+        last = None
+        with open(self.path, "rb") as f:
+            try:
+                for record in StreamReader(f, validate_crcs=True).records:
+                    last = record
+                    yield record
+            except (McapError, struct.error, EOFError, ValueError) as exc:  # a record cut short or corrupt
+                yield f"{type(exc).__name__}: {exc}".rstrip(": ")
+                return
+        if not isinstance(last, Footer):
+            yield "end of file"
+
+    def _stream_header(self) -> tuple[str, dict, Optional[str]]:
+        from mcap.records import Header, Metadata
+
+        profile, metadata, problem = None, {}, None
+        for record in self._records():
+            if isinstance(record, str):
+                problem = record
+            elif isinstance(record, Header):
+                profile = record.profile
+            elif isinstance(record, Metadata):
+                metadata[record.name] = dict(record.metadata)
+        if profile is None:
+            raise LogError(f"{self.path}: truncated MCAP: the file ends before its header record ({problem})")
+        return profile, metadata, problem
+
+    @property
+    def truncated(self) -> bool:
+        return self.problem is not None
+
+    def channels(self) -> dict[int, LogChannel]:
+        if self.summary is not None:
+            return {cid: _channel(ch, self.summary.schemas.get(ch.schema_id)) for cid, ch in self.summary.channels.items()}
+        from mcap.records import Channel, Schema
+
+        schemas: dict[int, Any] = {}
+        out: dict[int, LogChannel] = {}
+        for record in self._records():
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel) and record.id not in out:
+                out[record.id] = _channel(record, schemas.get(record.schema_id))
+        return out
+
+    def messages(self, topics: Optional[set[str]]) -> Iterator[RawMessage]:
+        """Messages in log-time order (equal times in file order), streamed."""
+        if self.summary is not None:
+            from mcap.reader import make_reader
+
+            with open(self.path, "rb") as f:
+                for _, channel, message in make_reader(f, validate_crcs=True).iter_messages(topics=topics, log_time_order=True):
+                    yield RawMessage(channel.topic, message.log_time, bytes(message.data))
+            return
+        yield from self._reordered(topics)
+
+    def _reordered(self, topics: Optional[set[str]]) -> Iterator[RawMessage]:
+        """A file without its index, in one pass: a heap holds messages until 2 s of log time have passed them."""
+        import heapq
+
+        from mcap.records import Channel, Message
+
+        by_id: dict[int, str] = {}
+        heap: list[tuple[int, int, RawMessage]] = []
+        newest, seq = None, 0
+        for record in self._records():
+            if isinstance(record, Channel):
+                by_id.setdefault(record.id, record.topic)
+            elif isinstance(record, Message):
+                topic = by_id.get(record.channel_id)
+                if topic is None:
+                    raise LogError(f"{self.path}: corrupt MCAP file: a message refers to channel {record.channel_id}, which was never defined")
+                newest = record.log_time if newest is None else max(newest, record.log_time)
+                if topics is None or topic in topics:
+                    heapq.heappush(heap, (record.log_time, seq, RawMessage(topic, record.log_time, bytes(record.data))))
+                    seq += 1
+                while heap and heap[0][0] < newest - REORDER_WINDOW_NS:
+                    yield heapq.heappop(heap)[2]
+        while heap:
+            yield heapq.heappop(heap)[2]
+
+    def counts(self) -> tuple[dict[int, int], Optional[int], Optional[int]]:
+        """Messages per channel id, first and last log time."""
+        if self.summary is not None and self.summary.statistics is not None:
+            st = self.summary.statistics
+            has = st.message_count > 0
+            return dict(st.channel_message_counts), st.message_start_time if has else None, st.message_end_time if has else None
+        from mcap.records import Message
+
+        counts: dict[int, int] = {}
+        start = end = None
+        for record in self._records():
+            if isinstance(record, Message):
+                counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                start = record.log_time if start is None else min(start, record.log_time)
+                end = record.log_time if end is None else max(end, record.log_time)
+        return counts, start, end
+
+
+def _channel(record, schema) -> LogChannel:
+    return LogChannel(record.topic, schema.name if schema else "", record.message_encoding, dict(record.metadata), schema)
+
+
+def _truncation_text(f: _File, n: int, end: Optional[int]) -> str:
+    upto = f"up to log time {end * 1e-9:.3f} s" if end is not None else "with no complete chunk"
+    return (f"{f.path}: truncated MCAP (no footer: was the recorder killed?); {n} messages readable {upto}; "
+            f"reading stopped at: {f.problem}")
+
+
+def _open(log: str | Path, allow_truncated: bool) -> list[_File]:
+    files = [_File(p) for p in mcap_files(log)]
+    for f in files:
+        if f.truncated and not allow_truncated:
+            counts, _, end = f.counts()
+            raise LogError(_truncation_text(f, sum(counts.values()), end))
+    return files
+
+
+def scan_log(log: str | Path, allow_truncated: bool = True) -> LogInfo:
+    """Channels, counts and time span of a log (directory or ``.mcap``) without keeping its messages.
+
+    A complete file is read from its summary; a file without footer (a recorder killed by SIGKILL)
+    is streamed up to its last complete chunk, with a :class:`TruncatedLogWarning`.
 
     Raises
     ------
@@ -405,85 +574,98 @@ def load_log(log: str | Path, allow_truncated: bool = True) -> Log:
         Missing or empty log, not an MCAP file, a profile other than ``ros2``, a corrupt complete
         file, or (with ``allow_truncated=False``) a truncated one.
     """
-    from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
-
-    path = mcap_file(log)
-    data = path.read_bytes()
-    if not data.startswith(MCAP_MAGIC):
-        raise LogError(f"{path}: not a readable MCAP file (it does not start with the MCAP magic bytes)")
-    records, problem = _read_records(path, data)
-    if not records or not isinstance(records[0], Header):
-        raise LogError(f"{path}: truncated MCAP: the file ends before its header record ({problem})")
-    profile = records[0].profile
-    if profile != "ros2":
-        raise LogError(f"{path}: MCAP profile is {profile!r}, expected 'ros2' (not a ROS 2 log)")
-    complete = problem is None and isinstance(records[-1], Footer)
-    if problem is not None and data.endswith(MCAP_MAGIC):
-        raise LogError(f"{path}: corrupt MCAP file: it has a footer but a record cannot be read ({problem})")
-    schemas: dict[int, Any] = {}
-    by_id: dict[int, LogChannel] = {}
-    messages: list[RawMessage] = []
-    metadata: dict[str, dict[str, str]] = {}
-    for record in records:
-        if isinstance(record, Schema):
-            schemas[record.id] = record
-        elif isinstance(record, Channel) and record.id not in by_id:
-            schema = schemas.get(record.schema_id)
-            by_id[record.id] = LogChannel(record.topic, schema.name if schema else "", record.message_encoding,
-                                          dict(record.metadata), schema)
-        elif isinstance(record, Message):
-            channel = by_id.get(record.channel_id)
-            if channel is None:
-                raise LogError(f"{path}: corrupt MCAP file: a message refers to channel {record.channel_id}, which was never defined")
-            messages.append(RawMessage(channel.topic, record.log_time, bytes(record.data)))
-        elif isinstance(record, Metadata):
-            metadata[record.name] = dict(record.metadata)
-    messages.sort(key=lambda m: m.log_time)  # stable: file order within one log time
-    result = Log(path, {c.topic: c for c in by_id.values()}, tuple(messages), not complete, problem or "", metadata)
-    if not complete:
-        end = f"up to log time {messages[-1].log_time * 1e-9:.3f} s" if messages else "with no complete chunk"
-        text = (f"{path}: truncated MCAP (no footer: was the recorder killed?); {len(messages)} messages readable "
-                f"{end}; reading stopped at: {problem or 'end of file'}")
-        if not allow_truncated:
-            raise LogError(text)
-        warnings.warn(text, TruncatedLogWarning, stacklevel=2)
-    return result
+    files = _open(log, allow_truncated)
+    channels: dict[str, LogChannel] = {}
+    counts: dict[str, int] = {}
+    start = end = None
+    records: dict[str, dict[str, str]] = {}
+    for f in files:
+        by_id = f.channels()
+        per_id, s0, s1 = f.counts()
+        for cid, ch in by_id.items():
+            channels.setdefault(ch.topic, ch)
+            counts[ch.topic] = counts.get(ch.topic, 0) + per_id.get(cid, 0)
+        if s0 is not None:
+            start = s0 if start is None else min(start, s0)
+            end = s1 if end is None else max(end, s1)
+        records.update(f.metadata)
+        if f.truncated:
+            warnings.warn(_truncation_text(f, sum(per_id.values()), s1), TruncatedLogWarning, stacklevel=2)
+    problem = "; ".join(f"{f.path.name}: {f.problem}" for f in files if f.truncated)
+    return LogInfo(files[0].path, tuple(f.path for f in files), channels, counts, start, end, any(f.truncated for f in files), problem, records)
 
 
 def read_raw(log: str | Path, topics: Sequence[str] | None = None, allow_truncated: bool = True) -> Iterator[RawMessage]:
-    """Yield the stored messages (CDR bytes) of ``topics`` in log-time order; see :func:`load_log`."""
-    yield from load_log(log, allow_truncated).select(topics)
+    """Yield the stored messages (CDR bytes) of ``topics`` in log-time order, streamed: memory does not grow with the log.
+
+    A complete file is read chunk by chunk through its index (``mcap``'s own reader); a truncated
+    one in one pass up to its last complete chunk (:class:`TruncatedLogWarning`). Equal log times
+    keep the file (arrival) order.
+
+    Raises
+    ------
+    LogError
+        See :func:`scan_log`.
+    """
+    files = _open(log, allow_truncated)
+    wanted = set(topics) if topics is not None else None
+    for f in files:
+        if f.truncated:
+            counts, _, end = f.counts()
+            warnings.warn(_truncation_text(f, sum(counts.values()), end), TruncatedLogWarning, stacklevel=2)
+        yield from f.messages(wanted)
+
+
+def load_log(log: str | Path, allow_truncated: bool = True) -> Log:
+    """A log with all its messages in memory (tests and small logs); :func:`read_raw` streams instead.
+
+    Raises
+    ------
+    LogError
+        See :func:`scan_log`.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TruncatedLogWarning)  # said once, below
+        info = scan_log(log, allow_truncated)
+        messages = tuple(read_raw(log, None, allow_truncated))
+    if info.truncated:
+        warnings.warn(f"{info.path}: truncated MCAP (no footer: was the recorder killed?); {len(messages)} messages readable; "
+                      f"reading stopped at: {info.problem}", TruncatedLogWarning, stacklevel=2)
+    fields = {k: getattr(info, k) for k in LogInfo.__dataclass_fields__}
+    return Log(**fields, messages=messages)
 
 
 def read_messages(log: str | Path, topics: Sequence[str] | None = None, allow_truncated: bool = True) -> Iterator[tuple[str, int, Any]]:
-    """Yield ``(topic, log_time_ns, decoded message)`` in log-time order, decoded with the log's own schemas.
+    """Yield ``(topic, log_time_ns, decoded message)`` in log-time order, decoded with the log's own schemas, streamed.
 
     A truncated file (recorder killed) yields its readable prefix with a :class:`TruncatedLogWarning`.
 
     Raises
     ------
     LogError
-        See :func:`load_log`; also a message its schema cannot decode.
+        See :func:`scan_log`; also a message its schema cannot decode.
     """
     from mcap_ros2.decoder import DecoderFactory
 
-    contents = load_log(log, allow_truncated)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TruncatedLogWarning)  # read_raw says it
+        info = scan_log(log, allow_truncated)
     factory = DecoderFactory()
     decoders = {}
-    for m in contents.select(topics):
+    for m in read_raw(log, topics, allow_truncated):
         decode = decoders.get(m.topic)
         if decode is None:
-            ch = contents.channels[m.topic]
+            ch = info.channels[m.topic]
             decode = factory.decoder_for(ch.message_encoding, ch.schema)
             if decode is None:
-                raise LogError(f"{contents.path}: topic {m.topic} ({ch.type_name or 'no schema'}, encoding "
+                raise LogError(f"{info.path}: topic {m.topic} ({ch.type_name or 'no schema'}, encoding "
                                f"{ch.message_encoding!r}) has no ros2msg schema to decode it with")
             decoders[m.topic] = decode
         try:
             yield m.topic, m.log_time, decode(m.data)
         except Exception as exc:  # the CDR decoder raises assorted errors on bad bytes
-            raise LogError(f"{contents.path}: message on {m.topic} at log time {m.log_time} ns does not decode as "
-                           f"{contents.channels[m.topic].type_name}: {exc}") from None
+            raise LogError(f"{info.path}: message on {m.topic} at log time {m.log_time} ns does not decode as "
+                           f"{info.channels[m.topic].type_name}: {exc}") from None
 
 
 def _metadata_yaml(directory: Path) -> dict[str, Any]:
@@ -499,8 +681,8 @@ def _metadata_yaml(directory: Path) -> dict[str, Any]:
     return doc["rosbag2_bagfile_information"]
 
 
-def check_metadata(log_dir: str | Path, contents: Optional[Log] = None) -> Log:
-    """Check that a log directory's ``metadata.yaml`` agrees with its MCAP; return the MCAP's content.
+def check_metadata(log_dir: str | Path, contents: Optional[LogInfo] = None) -> LogInfo:
+    """Check that a log directory's ``metadata.yaml`` agrees with its MCAP; return what the MCAP holds.
 
     Compared: version, storage, file list, total and per-topic counts, topics (every channel with
     messages must be listed, every listed topic must exist), types, QoS profiles and type hashes,
@@ -512,7 +694,7 @@ def check_metadata(log_dir: str | Path, contents: Optional[Log] = None) -> Log:
         Listing every disagreement (or the missing/unreadable metadata.yaml).
     """
     directory = Path(log_dir)
-    contents = contents or load_log(directory)
+    contents = contents or scan_log(directory)
     info = _metadata_yaml(directory)
     meta_path = directory / "metadata.yaml"
     problems: list[str] = []
@@ -521,15 +703,16 @@ def check_metadata(log_dir: str | Path, contents: Optional[Log] = None) -> Log:
             problems.append(f"version {info['version']} is newer than {METADATA_VERSION} (Jazzy)")
         if info["storage_identifier"] != "mcap":
             problems.append(f"storage_identifier is {info['storage_identifier']!r}, expected 'mcap'")
-        if contents.path.name not in [Path(p).name for p in info["relative_file_paths"]]:
-            problems.append(f"relative_file_paths {info['relative_file_paths']} does not name {contents.path.name}")
-        counts = contents.counts()
+        listed_files = [Path(p).name for p in info["relative_file_paths"]]
+        if listed_files != [f.name for f in contents.files]:
+            problems.append(f"relative_file_paths {info['relative_file_paths']} does not name the log's files {[f.name for f in contents.files]}")
+        counts = contents.counts
         total = sum(counts.values())
         if info["message_count"] != total:
             problems.append(f"message_count is {info['message_count']}, the MCAP holds {total}")
-        if contents.messages:
-            start = contents.messages[0].log_time
-            duration = max(m.log_time for m in contents.messages) - start
+        if contents.start is not None:
+            start = contents.start
+            duration = contents.end - start
             if info["starting_time"]["nanoseconds_since_epoch"] != start:
                 problems.append(f"starting_time is {info['starting_time']['nanoseconds_since_epoch']} ns, the MCAP starts at {start} ns")
             if info["duration"]["nanoseconds"] != duration:

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ship_base.units import NS
-from ship_bridge.bag import Log, LogError, RawMessage, check_metadata, load_log, message_class
+from ship_bridge.bag import LogError, LogInfo, RawMessage, check_metadata, message_class, read_raw, scan_log
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -133,8 +133,8 @@ def _stamp_ns(cdr: bytes) -> int:
     return sec * NS + nanosec
 
 
-def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[Log, tuple[RawMessage, ...]]:
-    """Read and validate a log and pick the messages to replay.
+def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[LogInfo, frozenset[str]]:
+    """Validate a log and pick the topics to replay (the messages are streamed when replayed).
 
     Raises
     ------
@@ -142,10 +142,10 @@ def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[Log, tuple
         Missing, empty, truncated (unless allowed), non-ros2 or corrupt MCAP; a ``metadata.yaml`` that
         disagrees with its MCAP; a requested topic the log lacks; a type that is not installed.
     """
-    contents = load_log(log, allow_truncated=options.allow_truncated)
+    contents = scan_log(log, allow_truncated=options.allow_truncated)
     if Path(log).is_dir() and (Path(log) / "metadata.yaml").is_file():
         check_metadata(log, contents)
-    counts = contents.counts()
+    counts = contents.counts
     wanted = set(options.topics) if options.topics is not None else set(contents.channels)
     missing = sorted(wanted - set(contents.channels))
     if missing:
@@ -157,10 +157,9 @@ def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[Log, tuple
         wanted.add(CLOCK_TOPIC)
     for topic in sorted(wanted):
         message_class(contents.channels[topic].type_name, topic)  # raises LogError if not installed
-    selected = contents.select(wanted)
-    if not selected:
+    if not any(counts.get(t, 0) for t in wanted):
         raise LogError(f"{contents.path}: no messages on {sorted(wanted)} (counts {counts})")
-    return contents, selected
+    return contents, frozenset(wanted)
 
 
 class Replayer:
@@ -180,13 +179,14 @@ class Replayer:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         self.options = options
-        self.log, self.messages = open_for_replay(log, options)
+        self.path = log
+        self.log, self.topics = open_for_replay(log, options)
+        self.count = sum(self.log.counts.get(t, 0) for t in self.topics)
         self.node = Node(node_name, context=context)
         self.context = context
         default = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        topics = sorted({m.topic for m in self.messages})
         self.publishers = {}
-        for topic in topics:
+        for topic in sorted(t for t in self.topics if self.log.counts.get(t, 0)):
             ch = self.log.channels[topic]
             qos = _qos_from_rosbag2(ch.offered_qos_profiles, default)
             self.publishers[topic] = self.node.create_publisher(message_class(ch.type_name, topic), topic, qos)
@@ -283,12 +283,13 @@ class Replayer:
 
         wall0 = time.monotonic()
         while True:
-            t0 = self.messages[0].log_time
+            t0 = None  # log time of the first replayed message
             start = time.monotonic()
             last_clock = None
-            for m in self.messages:
+            for m in read_raw(self.path, sorted(self.topics), self.options.allow_truncated):
                 if stop():
                     break
+                t0 = m.log_time if t0 is None else t0
                 if math.isfinite(self.options.rate):
                     target = start + (m.log_time - t0) / NS / self.options.rate
                     self._spin_until(executor, lambda: time.monotonic() >= target, max(0.0, target - time.monotonic()) + 1.0)
@@ -326,7 +327,7 @@ def replay(log: str | Path, options: ReplayOptions = ReplayOptions(), stop=lambd
 
 def describe(log: str | Path, topics: Optional[Sequence[str]] = None) -> list[dict[str, Any]]:
     """Topics, types and counts of a log (for ``--list``)."""
-    contents = load_log(log, allow_truncated=True)
-    counts = contents.counts()
+    contents = scan_log(log, allow_truncated=True)
+    counts = contents.counts
     return [{"topic": t, "type": c.type_name, "count": counts[t]} for t, c in sorted(contents.channels.items())
             if topics is None or t in topics]
