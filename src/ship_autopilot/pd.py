@@ -128,13 +128,15 @@ def autopilot_command(
     -------
     (command, next reference)
     """
+    # plain floats, the same operations as pd_rudder_command in the same order (bit-identical, without numpy's call overhead)
     if turn_rate is None:
-        command = pd_rudder_command(heading, setpoint, heading_rate, gains.kp, gains.kd, rudder_limit)
+        error = wrap_to_pi(float(heading) - setpoint)
+        command = min(max(-gains.kp * error - gains.kd * heading_rate, -rudder_limit), rudder_limit)
         return float(command), CourseReference(setpoint)
     from ship_autopilot.reference import reference_step
 
-    error = wrap_to_pi(heading - reference.heading)
-    command = np.clip(-gains.kp * error - gains.kd * (heading_rate - reference.rate), -rudder_limit, rudder_limit)
+    error = wrap_to_pi(float(heading) - reference.heading)
+    command = min(max(-gains.kp * error - gains.kd * (heading_rate - reference.rate), -rudder_limit), rudder_limit)
     target = reference.heading + float(wrap_to_pi(setpoint - reference.heading))  # the short way round
     psi_d, rate = reference_step(turn_rate, reference.heading, target, dt)
     return float(command), CourseReference(float(psi_d), float(rate))

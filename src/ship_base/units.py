@@ -19,7 +19,13 @@ DEG_PER_MIN = DEG / 60.0  #: (rad/s) per (deg/min), the unit of a rate of turn o
 
 
 def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap an angle [rad] to [-pi, pi): the shortest way round."""
+    """Wrap an angle [rad] to [-pi, pi): the shortest way round.
+
+    A Python float (or numpy scalar) stays a float, computed without numpy: the nodes call this
+    on every message, where numpy's per-call overhead was the larger part of the work.
+    """
+    if isinstance(angle, (float, int)):
+        return (angle + math.pi) % (2.0 * math.pi) - math.pi
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 

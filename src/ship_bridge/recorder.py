@@ -5,8 +5,13 @@ Log times are sim time, read from the bytes without deserialising: a stamped mes
 other message (unstamped, another graph's, a stamp that is negative or ahead of the graph's time)
 at the graph's current sim time, the stamp of its latest ``/ship/state``. The log therefore
 repeats exactly for the same seed, whatever the CPU did, and no message can make a log time
-negative or move it backwards. ``/clock`` carries no identity: it is logged at its stamp when that
-is within a step of the graph's time, else at the graph's time. SIGINT/SIGTERM finish the file and write
+negative or move it backwards.
+
+``/clock`` carries no identity, and the graph's nodes do not read it. The recorder logs the
+plant's ``/clock`` itself, the bytes the plant publishes, right after each state of the graph at
+its stamp; the plant publishes it on DDS only while someone else listens (a sim-time node, a
+``ros2 topic echo``), which saves a message per step. Any other ``/clock`` seen on the domain is
+logged as received, at the graph's time. SIGINT/SIGTERM finish the file and write
 ``metadata.yaml``; a SIGKILL leaves every finished chunk readable.
 """
 
@@ -21,6 +26,7 @@ from typing import Sequence
 from ship_base.units import NS
 from ship_bridge.bag import BagWriter
 from ship_msgs import rosenv
+from ship_msgs.cdr import encode_clock
 from ship_msgs import topics as T
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
@@ -61,6 +67,8 @@ class RecorderNode:
         self.node = Node(T.RECORDER, context=context)
         self.frame = T.graph_frame(graph_id).encode()
         self.clock_ns = 0
+        self._stepped = False  # a state of the graph has been logged at clock_ns
+        self._ahead: dict[int, bytes] = {}  # /clock messages ahead of the graph's time, by stamp
         self.refused_times = 0  # messages logged at the graph's time instead of their own stamp
         self.cpu = rosenv.CpuMeter()
         for topic in topics:
@@ -87,12 +95,17 @@ class RecorderNode:
     def _on_state(self, cdr: bytes) -> None:
         self.cpu.tick()
         ns = self._own_stamp(cdr)
-        if ns is not None and ns >= self.clock_ns:
-            self.clock_ns = ns
-            self.writer.write(T.STATE.name, cdr, ns)
+        if ns is None or ns < self.clock_ns or (ns == self.clock_ns and self._stepped):
+            self.refused_times += 1
+            self.writer.write(T.STATE.name, cdr, self.clock_ns)
             return
-        self.refused_times += 1
-        self.writer.write(T.STATE.name, cdr, self.clock_ns)
+        for stamp in sorted(t for t in self._ahead if t < ns):  # never matched by a state: not the plant's
+            self.writer.write(T.CLOCK.name, self._ahead.pop(stamp), self.clock_ns)
+        self._ahead.pop(ns, None)  # the plant's /clock of this step, which came first
+        self.clock_ns = ns
+        self._stepped = True
+        self.writer.write(T.STATE.name, cdr, ns)
+        self.writer.write(T.CLOCK.name, encode_clock(ns), ns)  # the plant's /clock of this step (see the module docstring)
 
     def _on_stamped(self, topic: T.Topic, cdr: bytes) -> None:
         self.cpu.tick()
@@ -107,16 +120,20 @@ class RecorderNode:
         self.writer.write(topic.name, cdr, self.clock_ns)
 
     def _on_clock(self, cdr: bytes) -> None:
+        """A /clock from the domain: the plant's is logged already (from its state); anything else is logged as received."""
         self.cpu.tick()
-        ns = self.clock_ns
-        if len(cdr) >= 12 and cdr[1] == 1:
+        stamp = None
+        if len(cdr) == 12 and cdr[1] == 1:
             sec, nanosec = _TIME.unpack_from(cdr, 4)
-            stamp = sec * NS + nanosec
-            if sec >= 0 and nanosec < NS and self.clock_ns <= stamp <= self.clock_ns + MAX_LEAD_NS:
-                ns = stamp  # the plant's clock (it may arrive just before the state of its step)
-            else:
-                self.refused_times += 1
-        self.writer.write(T.CLOCK.name, cdr, ns)
+            if sec >= 0 and nanosec < NS and bytes(cdr) == encode_clock(sec * NS + nanosec):
+                stamp = sec * NS + nanosec
+        if stamp is not None and stamp == self.clock_ns and self._stepped:
+            return  # the plant's, after its state
+        if stamp is not None and self.clock_ns < stamp <= self.clock_ns + MAX_LEAD_NS and stamp not in self._ahead:
+            self._ahead[stamp] = bytes(cdr)  # the plant's before its state, or someone's: decided when the state comes
+            return
+        self.refused_times += 1
+        self.writer.write(T.CLOCK.name, cdr, self.clock_ns)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -82,9 +82,9 @@ def joint_state(ns: int, names: Sequence[str], position: Iterable[float], veloci
     return msg
 
 
-def joint_state_bytes(ns: int, frame: str, names: Sequence[str], position: Iterable[float], velocity: Iterable[float] = ()) -> bytes:
-    """The same JointState as CDR bytes, for ``Publisher.publish``."""
-    return cdr.encode_joint_state(ns, frame, names, [float(v) for v in position], [float(v) for v in velocity])
+def joint_state_bytes(ns: int, frame: str, names: Sequence[str], position: Sequence[float], velocity: Sequence[float] = ()) -> bytes:
+    """The same JointState as CDR bytes, for ``Publisher.publish`` (sequences of floats, numpy arrays included)."""
+    return cdr.encode_joint_state(ns, frame, names, position, velocity)
 
 
 def _joints(names: Sequence[str], position: Sequence[float], velocity: Sequence[float],

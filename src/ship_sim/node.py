@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 from typing import Sequence
 
-import numpy as np
 
 from ship_base.alarms import Level, Throttle
 from ship_base.config import ConfigError
@@ -58,6 +57,7 @@ class PlantNode:
         self.log = self.node.get_logger()
         self.frame = T.graph_frame(graph_id)
         self.readers = set(readers) | set(run.controllers)
+        self._own_clock_readers = int(T.RECORDER in self.readers)
         owned = {role: info.actuators_of(role) for role in T.CONTROLLERS}
         self.protocol = PlantProtocol(run, vessel.sample_period, vessel.command_names, owned, time.monotonic())
         self.x = vessel.initial_state(run.initial_heading)
@@ -118,11 +118,12 @@ class PlantNode:
         self.cpu.tick()
         t = t_ns / NS
         position, velocity = self.vessel.joint_state(t, self.x)
-        position = np.array(position, dtype=float)
+        position = position.tolist()
         position[self.i_yaw] %= 2 * math.pi  # published heading is compass-wrapped; the model keeps it unwrapped
         # the state first: the controllers start on it while the plant publishes the rest (log times are stamps)
         self.pub_state.publish(self.conv.joint_state_bytes(t_ns, self.frame, self.joint_names, position, velocity))
-        self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))
+        if self.pub_clock.get_subscription_count() > self._own_clock_readers:  # the recorder logs /clock from the state
+            self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))
         if self.pub_wave is not None:
             self.pub_wave.publish(self.conv.cdr.encode_float64(self.vessel.wave_elevation(t)))
         if t_ns % HUMAN_PERIOD_NS == 0:  # the human edge at 1 Hz of sim time: a repeater display, not a data channel

@@ -31,6 +31,7 @@ import tempfile
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
 import yaml
 
 from ship_base.config import resolve
@@ -47,7 +48,7 @@ TURN_WINDOW = 150.0  # s after the course change
 HEEL_CUTOFF = 0.12  # rad/s: roll below it is the quasi-static heel (roll resonance 0.29 rad/s, wave peak 0.39 rad/s)
 
 
-def split_heel(t: "np.ndarray", roll: "np.ndarray", cutoff: float = HEEL_CUTOFF) -> tuple["np.ndarray", "np.ndarray"]:
+def split_heel(t: np.ndarray, roll: np.ndarray, cutoff: float = HEEL_CUTOFF) -> tuple[np.ndarray, np.ndarray]:
     """Quasi-static heel and wave-frequency roll, ``roll = heel + wave`` [rad].
 
     Zero-phase fourth-order Butterworth low-pass (``scipy.signal.filtfilt``) at ``cutoff`` [rad/s]
@@ -64,7 +65,7 @@ def split_heel(t: "np.ndarray", roll: "np.ndarray", cutoff: float = HEEL_CUTOFF)
     return heel, roll - heel
 
 
-def read_roll(log: str) -> tuple["np.ndarray", "np.ndarray"]:
+def read_roll(log: str) -> tuple[np.ndarray, np.ndarray]:
     """Sim time [s] and roll [rad] of a log's /ship/state."""
     import numpy as np
 
@@ -77,7 +78,7 @@ def read_roll(log: str) -> tuple["np.ndarray", "np.ndarray"]:
     return t, roll
 
 
-def roll_rms(t: "np.ndarray", roll: "np.ndarray", window: tuple[float, float] | None = None) -> float:
+def roll_rms(t: np.ndarray, roll: np.ndarray, window: tuple[float, float] | None = None) -> float:
     """Roll RMS [deg] over ``window`` [s] of sim time if given."""
     import math
 

@@ -29,7 +29,6 @@ from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabiliz
 from roll_stabilizer.controller import FwLqrController, step
 from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
-from ship_base.config import read_yaml, resolve
 from ship_base.units import DEG
 from ship_base.figures import headless_pyplot
 
