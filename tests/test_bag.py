@@ -222,3 +222,32 @@ def test_streaming_reader_gives_log_time_order_with_file_order_for_ties(tmp_path
     assert [t for t, _ in got] == sorted(t for t, _ in got)
     # equal log times keep the file order: the clock logged a step ahead, then the state of that time
     assert got[1:3] == [(100_000_000, T.CLOCK.name), (100_000_000, T.STATE.name)]
+
+
+def test_log_times_are_the_graphs_whatever_arrives():
+    """The recorder's rules without DDS: own stamps, the graph's time for everything else, /clock from the states."""
+    from ship_bridge.recorder import LogTimes
+    from ship_msgs import cdr
+
+    out: list[tuple[str, int]] = []
+    lt = LogTimes(lambda topic, data, t: out.append((topic, t)), graph_id="g1")
+    own = "g1/base_link_frd"
+    step = 100_000_000
+    lt.clock(cdr.encode_clock(0))  # the plant's /clock may come first ...
+    lt.state(cdr.encode_joint_state(0, own, ["yaw"], [0.0]))  # ... its state logs it once
+    lt.clock(cdr.encode_clock(0))  # and a second copy after the state is the plant's too
+    lt.stamped(T.RUDDER_COMMAND.name, cdr.encode_joint_state(0, own, ["rudder"], [0.1]))
+    lt.state(cdr.encode_joint_state(step, own, ["yaw"], [0.0]))
+    lt.stamped(T.RUDDER_COMMAND.name, cdr.encode_joint_state(500 * step, own, ["rudder"], [0.1]))  # absurdly ahead
+    lt.stamped(T.RUDDER_COMMAND.name, cdr.encode_joint_state(step, "g2/base_link_frd", ["rudder"], [0.1]))  # another graph
+    lt.state(cdr.encode_joint_state(7 * step, "g2/base_link_frd", ["yaw"], [0.0]))  # another graph's state: time does not move
+    lt.clock(cdr.encode_clock(900 * step))  # a stranger's clock far ahead
+    lt.clock(b"\x00\x01\x00\x00\xff\xff\xff\xff\x00\x00\x00\x00")  # sec -1
+    lt.unstamped(T.HEADING_DEG.name, cdr.encode_float64(1.0))
+    lt.clock(cdr.encode_clock(2 * step))  # ahead by a step: held ...
+    lt.state(cdr.encode_joint_state(3 * step, own, ["yaw"], [0.0]))  # ... and never matched: not the plant's
+    assert out == [(T.STATE.name, 0), (T.CLOCK.name, 0), (T.RUDDER_COMMAND.name, 0), (T.STATE.name, step), (T.CLOCK.name, step),
+                   (T.RUDDER_COMMAND.name, step), (T.RUDDER_COMMAND.name, step), (T.STATE.name, step), (T.CLOCK.name, step),
+                   (T.CLOCK.name, step), (T.HEADING_DEG.name, step), (T.CLOCK.name, step), (T.STATE.name, 3 * step),
+                   (T.CLOCK.name, 3 * step)]
+    assert lt.refused_times == 6

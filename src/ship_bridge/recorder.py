@@ -48,43 +48,26 @@ def stamp_and_frame(cdr: bytes) -> tuple[int, int, bytes]:
     return sec, nanosec, bytes(cdr[16:16 + max(0, n - 1)]) if 0 < n <= 256 else b""
 
 
-class RecorderNode:
-    """Subscribes raw to ``topics`` and writes them with a :class:`BagWriter`.
+class LogTimes:
+    """The recorder's log-time rules, ROS-free: messages in (CDR bytes), ``(topic, bytes, log time)`` to write out.
+
+    See the module docstring for the rules.
 
     Parameters
     ----------
-    writer : BagWriter
-    topics : sequence of Topic
+    writer : callable
+        ``writer(topic, cdr, log_time_ns)``: where the messages go (a :class:`BagWriter`'s ``write``).
     graph_id : str
         The graph whose stamps are log times.
-    context : rclpy.Context, optional
     """
 
-    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], graph_id: str = "", context=None):
-        from rclpy.node import Node
-
-        self.writer = writer
-        self.node = Node(T.RECORDER, context=context)
+    def __init__(self, writer, graph_id: str = ""):
+        self.write = writer
         self.frame = T.graph_frame(graph_id).encode()
         self.clock_ns = 0
         self._stepped = False  # a state of the graph has been logged at clock_ns
         self._ahead: dict[int, bytes] = {}  # /clock messages ahead of the graph's time, by stamp
         self.refused_times = 0  # messages logged at the graph's time instead of their own stamp
-        self.cpu = rosenv.CpuMeter()
-        for topic in topics:
-            if topic is T.STATE:
-                handler = self._on_state
-            elif topic is T.CLOCK:
-                handler = self._on_clock
-            elif topic.type_name in HEADER_FIRST:
-                handler = lambda cdr, t=topic: self._on_stamped(t, cdr)  # noqa: E731
-            else:
-                handler = lambda cdr, t=topic: self._on_unstamped(t, cdr)  # noqa: E731
-            self.node.create_subscription(topic.msg_class, topic.name, handler, topic.qos.recorder(), raw=True)
-
-    def stats(self) -> dict:
-        """What the recorder wrote, for bringup's summary."""
-        return {"messages": self.writer.counts, "refused_times": self.refused_times, "cpu": self.cpu.summary()}
 
     def _own_stamp(self, cdr: bytes) -> int | None:
         sec, nanosec, frame = stamp_and_frame(cdr)
@@ -92,48 +75,96 @@ class RecorderNode:
             return None
         return sec * NS + nanosec
 
-    def _on_state(self, cdr: bytes) -> None:
-        self.cpu.tick()
+    def state(self, cdr: bytes) -> None:
         ns = self._own_stamp(cdr)
         if ns is None or ns < self.clock_ns or (ns == self.clock_ns and self._stepped):
             self.refused_times += 1
-            self.writer.write(T.STATE.name, cdr, self.clock_ns)
+            self.write(T.STATE.name, cdr, self.clock_ns)
             return
         for stamp in sorted(t for t in self._ahead if t < ns):  # never matched by a state: not the plant's
-            self.writer.write(T.CLOCK.name, self._ahead.pop(stamp), self.clock_ns)
+            self._foreign_clock(self._ahead.pop(stamp))
         self._ahead.pop(ns, None)  # the plant's /clock of this step, which came first
         self.clock_ns = ns
         self._stepped = True
-        self.writer.write(T.STATE.name, cdr, ns)
-        self.writer.write(T.CLOCK.name, encode_clock(ns), ns)  # the plant's /clock of this step (see the module docstring)
+        self.write(T.STATE.name, cdr, ns)
+        self.write(T.CLOCK.name, encode_clock(ns), ns)  # the plant's /clock of this step (see the module docstring)
 
-    def _on_stamped(self, topic: T.Topic, cdr: bytes) -> None:
-        self.cpu.tick()
+    def stamped(self, topic: str, cdr: bytes) -> None:
         ns = self._own_stamp(cdr)
         if ns is None or ns > self.clock_ns + MAX_LEAD_NS:
             self.refused_times += 1
             ns = self.clock_ns
-        self.writer.write(topic.name, cdr, ns)
+        self.write(topic, cdr, ns)
 
-    def _on_unstamped(self, topic: T.Topic, cdr: bytes) -> None:
-        self.cpu.tick()
-        self.writer.write(topic.name, cdr, self.clock_ns)
+    def unstamped(self, topic: str, cdr: bytes) -> None:
+        self.write(topic, cdr, self.clock_ns)
 
-    def _on_clock(self, cdr: bytes) -> None:
+    def clock(self, cdr: bytes) -> None:
         """A /clock from the domain: the plant's is logged already (from its state); anything else is logged as received."""
-        self.cpu.tick()
         stamp = None
         if len(cdr) == 12 and cdr[1] == 1:
             sec, nanosec = _TIME.unpack_from(cdr, 4)
             if sec >= 0 and nanosec < NS and bytes(cdr) == encode_clock(sec * NS + nanosec):
                 stamp = sec * NS + nanosec
-        if stamp is not None and stamp == self.clock_ns and self._stepped:
-            return  # the plant's, after its state
-        if stamp is not None and self.clock_ns < stamp <= self.clock_ns + MAX_LEAD_NS and stamp not in self._ahead:
-            self._ahead[stamp] = bytes(cdr)  # the plant's before its state, or someone's: decided when the state comes
-            return
+        if stamp is not None:
+            if self._stepped and stamp == self.clock_ns:
+                return  # the plant's, after its state
+            ahead = stamp > self.clock_ns or (stamp == self.clock_ns and not self._stepped)
+            if ahead and stamp <= self.clock_ns + MAX_LEAD_NS and stamp not in self._ahead:
+                self._ahead[stamp] = bytes(cdr)  # the plant's before its state, or someone's: decided when the state comes
+                return
+        self._foreign_clock(cdr)
+
+    def _foreign_clock(self, cdr: bytes) -> None:
         self.refused_times += 1
-        self.writer.write(T.CLOCK.name, cdr, self.clock_ns)
+        self.write(T.CLOCK.name, cdr, self.clock_ns)
+
+    def flush(self) -> None:
+        """At the end: /clock messages still waiting for a state were not the plant's."""
+        for stamp in sorted(self._ahead):
+            self._foreign_clock(self._ahead.pop(stamp))
+
+
+class RecorderNode:
+    """Subscribes raw to ``topics`` and writes them with a :class:`BagWriter` at the :class:`LogTimes`.
+
+    Parameters
+    ----------
+    writer : BagWriter
+    topics : sequence of Topic
+    times : LogTimes
+        The log-time rules (writing to ``writer``).
+    context : rclpy.Context, optional
+    """
+
+    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], times: LogTimes, context=None):
+        from rclpy.node import Node
+
+        self.writer = writer
+        self.times = times
+        self.node = Node(T.RECORDER, context=context)
+        self.cpu = rosenv.CpuMeter()
+        for topic in topics:
+            if topic is T.STATE:
+                handler = self.times.state
+            elif topic is T.CLOCK:
+                handler = self.times.clock
+            elif topic.type_name in HEADER_FIRST:
+                handler = lambda cdr, t=topic.name: self.times.stamped(t, cdr)  # noqa: E731
+            else:
+                handler = lambda cdr, t=topic.name: self.times.unstamped(t, cdr)  # noqa: E731
+            self.node.create_subscription(topic.msg_class, topic.name, self._metered(handler), topic.qos.recorder(), raw=True)
+
+    def _metered(self, handler):
+        def on_message(cdr: bytes) -> None:
+            self.cpu.tick()
+            handler(cdr)
+
+        return on_message
+
+    def stats(self) -> dict:
+        """What the recorder wrote, for bringup's summary."""
+        return {"messages": self.writer.counts, "refused_times": self.times.refused_times, "cpu": self.cpu.summary()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -152,9 +183,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         graph_id = load_run(args.run).graph_id
     writer = BagWriter(args.out, T.TOPICS, chunk_size=args.chunk_kib * 1024)
+    times = LogTimes(writer.write, graph_id)
     try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, graph_id), ros_args, stats=args.stats)
+        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, times), ros_args, stats=args.stats)
     finally:
+        times.flush()
         writer.close()
     return 0
 
