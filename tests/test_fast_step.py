@@ -203,6 +203,16 @@ def test_cruise_joint_state_as_before(sea_ship):
     assert x[Y] != 99.0  # the arrays are copies: the plant may edit them
 
 
+def test_cruise_fin_rate_is_eq10_under_the_command_in_force(sea_ship):
+    x = _random_cruise_state(sea_ship, np.random.default_rng(5))
+    x[ALPHA] = 5.0 * DEG
+    for command in (12.0 * DEG, -40.0 * DEG):  # within the limit, and beyond it (clipped to 20 deg)
+        _, vel = sea_ship.joint_state(1.0, x, np.array([command, 0.0]))
+        xdot = derivatives(1.0, x, PlantInput(alpha_c=command, delta_c=0.0), sea_ship.model)
+        assert vel[3] == pytest.approx(xdot[ALPHA], rel=1e-15)
+    assert sea_ship.joint_state(1.0, x, np.array([12.0 * DEG, 0.0]))[1][3] == pytest.approx(7.0 * DEG / 0.5)
+
+
 def test_fast_step_builds_for_a_zero_speed_ship():
     ship = load_cruise_ship(speed_kn=0.0)
     fs = FastStep.build(ship.model, None)

@@ -1,4 +1,4 @@
-"""The PD heading autopilot of paper 1, eq. 4, and the angle helpers it needs."""
+"""The PD heading autopilot of paper 1, eq. 4: gains, the control law, and one control period with the course reference."""
 
 from __future__ import annotations
 

@@ -61,6 +61,7 @@ class PlantNode:
         owned = {role: info.actuators_of(role) for role in T.CONTROLLERS}
         self.protocol = PlantProtocol(run, vessel.sample_period, vessel.command_names, owned, time.monotonic())
         self.x = vessel.initial_state(run.initial_heading)
+        self.u = (0.0,) * len(vessel.command_names)  # the commands in force (actuator rates in the state)
         self.done = False
         self._throttle = Throttle()
         self._bounds = {n: COMMAND_ABSURD for n in vessel.command_names}
@@ -91,6 +92,7 @@ class PlantNode:
         for d in decisions:
             if isinstance(d, Integrate):
                 self.x = self.vessel.step(d.t_ns / NS, self.x, d.u)
+                self.u = d.u
             elif isinstance(d, PublishState):
                 self._publish_state(d.t_ns)
             elif isinstance(d, SendCourse):
@@ -117,7 +119,7 @@ class PlantNode:
     def _publish_state(self, t_ns: int) -> None:
         self.cpu.tick()
         t = t_ns / NS
-        position, velocity = self.vessel.joint_state(t, self.x)
+        position, velocity = self.vessel.joint_state(t, self.x, self.u)
         position = position.tolist()
         position[self.i_yaw] %= 2 * math.pi  # published heading is compass-wrapped; the model keeps it unwrapped
         # the state first: the controllers start on it while the plant publishes the rest (log times are stamps)

@@ -447,10 +447,11 @@ class OreCarrier:
         """One control period with ``u = [rudder command]`` [rad] held (:func:`step`)."""
         return _step(x, u[0], self.r_d(t), self._map)
 
-    def joint_state(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def joint_state(self, t: float, x: np.ndarray, u: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
         """``(position, velocity)`` per joint: yaw = gyro heading [rad] and rate [rad/s]; rudder.
 
-        The rates are :func:`derivatives`' ``psi`` and ``delta`` rows, evaluated on floats.
+        The rates are :func:`derivatives`' ``psi`` and ``delta`` rows, evaluated on floats (the
+        servo follows the backlash output ``delta_ref`` held in the state, so ``u`` is not needed).
         """
         m = self._map
         xi, xi_dot, psi, delta, delta_ref = np.asarray(x, dtype=float).tolist()

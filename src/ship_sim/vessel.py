@@ -65,8 +65,8 @@ class Vessel(Protocol):
     def step(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State one control period after ``t`` with commands ``u`` [SI] held."""
 
-    def joint_state(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity of each joint in ``joint_names`` [SI]."""
+    def joint_state(self, t: float, x: np.ndarray, u: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity of each joint in ``joint_names`` [SI]; ``u``: the commands in force (actuator rates)."""
 
 
 @dataclass(frozen=True)

@@ -113,19 +113,21 @@ class CruiseShip:
         fp = self.model.params.fins
         return fp.angle_limit, fp.time_constant
 
-    def joint_state(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def joint_state(self, t: float, x: np.ndarray, u: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
         """``(position, velocity)`` for sway, roll, yaw, fin, pod (see the module docstring).
 
-        The fin rate is eq. 10's ``(clip(alpha_c) - alpha) / T_c`` with the command taken as the
-        present angle (the state holds no command): zero unless alpha is beyond the limit, as
-        :func:`~ship_sim.cruise.model.derivatives` gives it with ``alpha_c = alpha``.
+        The fin rate is eq. 10's ``(clip(alpha_c) - alpha) / T_c`` under ``u = [fin command, pod
+        command]``, the command in force over the period that ended at ``t`` (the plant passes it);
+        without ``u`` the command is taken as the present angle, which gives zero unless alpha is
+        beyond the limit.
         """
         x = np.asarray(x, dtype=float)
         position = x[_POSITION]
         velocity = x[_VELOCITY]
         alpha = float(position[3])
         lim, tc = self._fin_servo
-        velocity[3] = (min(max(alpha, -lim), lim) - alpha) / tc
+        command = alpha if u is None else float(u[0])
+        velocity[3] = (min(max(command, -lim), lim) - alpha) / tc
         return position, velocity
 
 
