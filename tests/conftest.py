@@ -13,8 +13,9 @@ sys.path.insert(0, str(REPO / "src"))
 
 from ship_msgs import rosenv  # noqa: E402
 
-# A domain of our own, so tests never hear a user's graph (or a parallel test run) on this host.
-os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 30))
+# A domain of our own, so tests never hear a user's graph (or a parallel test run) on this host; 1-101, the
+# domains whose ports stay out of Linux's ephemeral range.
+os.environ.setdefault("ROS_DOMAIN_ID", str(rosenv.private_domain(os.getpid())))
 rosenv.configure()
 
 

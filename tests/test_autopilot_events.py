@@ -72,8 +72,7 @@ def test_an_outlier_stamp_is_refused_and_time_does_not_move():
     ap.set_course(0.2)
     first = ap.state(50 * S, 0.0, 0.0).command
     for stamp in (40 * S, 5000 * S):  # older than the last; 495 s ahead
-        reply = ap.state(stamp, 1.0, 0.0)
-        assert reply.command == first and reply.stamp_ns == stamp  # answered (lockstep waits), with the held command
+        assert ap.state(stamp, 1.0, 0.0).command is None  # not answered: no plant waits for a step off its timeline
     assert ap.rejected == 2 and ap.now_ns == 50 * S and not ap.panel.is_active("gyro_timeout")
     assert ap.state(51 * S, 0.0, 0.0).command == pytest.approx(first)  # the timeline goes on
 
@@ -89,7 +88,7 @@ def test_a_new_timeline_is_taken_after_three_agreeing_stamps_with_the_cause_alar
     replies = [ap.state(base + k * S, 0.01, 0.0) for k in range(1, 5)]
     assert ap.rejected == 2 and ap.now_ns == base + 4 * S
     assert ap.panel.is_active("time_jump") and cause in ap.panel.active["time_jump"].message
-    assert replies[0].command == pytest.approx(16.0 * 0.02)  # held while the new timeline is unconfirmed
+    assert replies[0].command is None and replies[1].command is None  # not answered while the new timeline is unconfirmed
     assert replies[2].command == pytest.approx(16.0 * 0.01)  # steering on the new timeline again
     for k in range(5, 120):  # steady again for rejected_clear (10 s): the alarm clears
         ap.state(base + k * S, 0.01, 0.0)

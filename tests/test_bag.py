@@ -251,3 +251,44 @@ def test_log_times_are_the_graphs_whatever_arrives():
                    (T.CLOCK.name, step), (T.HEADING_DEG.name, step), (T.CLOCK.name, step), (T.STATE.name, 3 * step),
                    (T.CLOCK.name, 3 * step)]
     assert lt.refused_times == 6
+    out.clear()
+    lt.state(cdr.encode_joint_state(9000 * step, own, ["yaw"], [0.0]))  # a forged stamp 15 min ahead: an outlier
+    lt.state(cdr.encode_joint_state(4 * step, own, ["yaw"], [0.0]))
+    assert out == [(T.STATE.name, 3 * step), (T.STATE.name, 4 * step), (T.CLOCK.name, 4 * step)] and lt.clock_ns == 4 * step
+
+
+def test_the_recorder_relays_an_order_the_autopilot_did_not_take_up_and_nothing_else():
+    from ship_bridge.recorder import OrderRelay
+
+    relay = OrderRelay(wait=0.3)
+    relay.announce(0.1)
+    relay.heard(10.0, 0.1)  # the course in force again (the console's re-send): nothing to do
+    assert relay.due(11.0) is None
+    relay.heard(20.0, 0.5)  # a user's order ...
+    relay.announce(0.5)  # ... that the autopilot took up: no relay
+    assert relay.due(21.0) is None
+    relay.heard(30.0, 0.7)  # an order only the recorder heard
+    assert relay.due(30.2) is None and relay.due(30.35) == 0.7 and relay.due(31.0) is None  # once
+    relay.heard(30.4, 0.7)  # the relay's own copy coming back
+    assert relay.due(31.0) is None and relay.count == 1
+    relay.announce(0.7)
+    relay.heard(40.0, 0.2)
+    relay.heard(40.1, 0.9)  # a newer order before the wait is over: that one is relayed
+    assert relay.due(40.5) == 0.9 and relay.count == 2
+
+
+def test_a_restarted_recorder_logs_its_first_messages_at_the_graphs_time_not_zero():
+    from ship_bridge.recorder import LogTimes
+    from ship_msgs import cdr
+
+    out: list[tuple[str, int]] = []
+    lt = LogTimes(lambda topic, data, t: out.append((topic, t)), graph_id="g1")
+    t = 1211 * 1_000_000_000
+    lt.unstamped(T.HEADING_DEG.name, cdr.encode_float64(10.0))  # before any state: the recorder does not know the time yet
+    lt.clock(cdr.encode_clock(t))  # the plant's /clock just before its state
+    lt.state(cdr.encode_joint_state(t, "g1/base_link_frd", ["yaw"], [0.0]))
+    assert out == [(T.HEADING_DEG.name, t), (T.STATE.name, t), (T.CLOCK.name, t)]  # in the order they came
+    alone = LogTimes(lambda topic, data, t: out.append((topic, t)))
+    alone.unstamped(T.HEADING_DEG.name, cdr.encode_float64(1.0))
+    alone.flush()  # no state ever came: logged at the start
+    assert out[-1] == (T.HEADING_DEG.name, 0)

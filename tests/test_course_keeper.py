@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from ship_base.units import NS, same_angle
 from ship_sim.course_keeper import CourseKeeper
 
@@ -29,8 +31,9 @@ def test_nothing_is_sent_while_the_autopilot_steers_the_ordered_course():
 
 def test_an_autopilot_on_another_course_gets_the_order_again_after_the_differ_period_then_every_period():
     keeper = CourseKeeper(differ_period=3 * NS)
-    keeper.order(D(40.0))
-    keeper.announce(D(0.0))  # it missed the order
+    keeper.order(D(0.0))
+    keeper.announce(D(0.0))
+    keeper.order(D(40.0))  # the autopilot missed this one: it stays on 000
     assert _run(keeper, 0.0, 9.95) == [(3.0, 40.0), (6.0, 40.0), (9.0, 40.0)]
     keeper.announce(D(40.0))
     assert _run(keeper, 10.0, 16.0) == []
@@ -54,11 +57,32 @@ def test_a_new_order_gives_the_autopilot_the_differ_period_to_take_it_up():
 def test_before_any_order_nothing_is_sent():
     """Start-up race: a user's first setpoint reaches the autopilot but not yet the console."""
     keeper = CourseKeeper()
-    keeper.announce(D(0.0))  # engaged on its heading
     assert _run(keeper, 0.0, 3.0) == [] and _run(keeper, 3.0, 4.0, silent=True) == []
+    keeper.announce(D(0.0))  # engaged on its heading
     keeper.announce(D(40.0))  # the user's order, missed by the console
-    assert _run(keeper, 4.0, 10.0) == [] and _run(keeper, 10.0, 11.0, silent=True) == []  # not undone
-    assert keeper.course is None
+    assert _run(keeper, 4.0, 10.0) == []  # not undone
+    assert keeper.course == pytest.approx(D(40.0))  # and held against a restarted autopilot
+    assert _run(keeper, 10.0, 10.6, silent=True) == [(10.0, 40.0), (10.5, 40.0)]
+
+
+def test_an_order_the_console_missed_becomes_the_course_in_force():
+    """A one-shot order reaches the autopilot but not the console: re-sending the old course turned the ship back."""
+    keeper = CourseKeeper(differ_period=2 * NS)
+    keeper.order(D(20.0))
+    keeper.announce(D(20.0))
+    keeper.announce(D(21.0))  # the user's order 021, missed by the console
+    assert _run(keeper, 0.0, 6.0) == [] and keeper.course == pytest.approx(D(21.0))
+    keeper.order(D(22.0))
+    keeper.announce(D(20.0))  # late news of an older order: the autopilot is behind, 022 stays in force
+    assert _run(keeper, 6.0, 8.15) == [(8.0, 22.0)]
+
+
+def test_a_restarted_autopilot_engaging_on_its_heading_gets_the_course_in_force():
+    keeper = CourseKeeper(differ_period=2 * NS)
+    keeper.order(D(30.0))
+    keeper.announce(D(30.0))
+    keeper.announce(D(115.0), engaging=True)  # silent before: a restart that engaged on the ship's heading
+    assert keeper.course == pytest.approx(D(30.0)) and _run(keeper, 0.0, 2.15) == [(2.0, 30.0)]
 
 
 def test_an_order_outranks_what_the_autopilot_announces():

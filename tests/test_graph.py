@@ -1,16 +1,12 @@
-"""The real node graph, each node its own process: a scenario run, its log, replay, and a live run.
+"""The real node graph, each node its own process: a scenario run, its log, and replay (live runs: test_hostile.py).
 
-These start ``scripts/bringup.py`` as a user would. The ROS domain is private to this test session
-(see conftest), so nothing here hears or disturbs another graph on the machine.
+These start bringup as a user would. The ROS domain is private to this test session (see conftest),
+so nothing here hears or disturbs another graph on the machine.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -18,7 +14,7 @@ import numpy as np
 import pytest
 
 from ship_bridge.bag import read_messages
-from ship_bridge.run import LiveGraph, run_scenario
+from ship_bridge.run import run_scenario
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 
@@ -118,58 +114,3 @@ def test_replayed_sensor_messages_give_the_recorded_commands_exactly(scenario_ru
     ex.shutdown()
     ap.node.destroy_node()
     probe.destroy_node()
-
-
-PUBLISHER = textwrap.dedent("""
-    # A plain rclpy process doing what `ros2 topic pub -w 3 --once /bridge/course_setpoint std_msgs/msg/Float64 "{data: 40.0}"`
-    # does: wait for three subscribers (the autopilot, the plant keeping the course in force, the recorder), publish once, linger a moment.
-    import sys, time, rclpy
-    from std_msgs.msg import Float64
-    rclpy.init()
-    node = rclpy.create_node("user_helm")
-    pub = node.create_publisher(Float64, "/bridge/course_setpoint", 10)  # ros2 topic pub's default QoS
-    end = time.monotonic() + 30
-    while pub.get_subscription_count() < 3 and time.monotonic() < end:
-        time.sleep(0.05)
-    pub.publish(Float64(data=float(sys.argv[1])))
-    time.sleep(1.0)  # let reliable delivery finish before the process goes
-    rclpy.shutdown()
-""")
-
-
-def test_live_graph_follows_a_setpoint_from_another_process_and_stops_cleanly_on_ctrl_c(tmp_path, ros_context):
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from std_msgs.msg import Float64
-
-    graph = LiveGraph(log_dir=tmp_path / "logs", rtf=20).start()
-    try:
-        watcher = Node("watcher", context=ros_context)
-        headings: list[float] = []
-        watcher.create_subscription(Float64, T.HEADING_DEG.name, lambda m: headings.append(m.data), T.HEADING_DEG.qos.subscriber())
-        ex = SingleThreadedExecutor(context=ros_context)
-        ex.add_node(watcher)
-        helm = subprocess.run([sys.executable, "-c", PUBLISHER, "40.0"], timeout=60, capture_output=True, text=True)
-        assert helm.returncode == 0, helm.stderr
-        # 40 deg at 20x real time: the ore carrier needs ~250 s of sim time, ~13 s of wall time.
-        end = time.monotonic() + 60
-        settled = lambda: len(headings) > 20 and all(abs(h - 40.0) < 1.0 for h in headings[-20:])  # 20 sim s at 1 Hz  # noqa: E731
-        while not settled() and time.monotonic() < end and graph.proc.poll() is None:
-            ex.spin_once(timeout_sec=0.05)
-        assert settled(), f"heading did not settle on 40 deg; last {headings[-5:] if headings else 'none'}"
-        children = graph.children()
-        assert set(children) == {"plant", "autopilot", "recorder"}
-        result = graph.stop(timeout=20)
-        ex.shutdown()
-        watcher.destroy_node()
-    finally:
-        if graph.proc.poll() is None:
-            graph.proc.kill()
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "stopped by SIGINT" in result.stdout
-    for pid in children.values():
-        assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
-    setpoints = [m.data for _, _, m in read_messages(result.summary["log"], [T.COURSE_SETPOINT.name])]
-    # the user's order, and at most a few re-sends of it by the plant's console if the autopilot's
-    # reader had not matched the helper's writer yet (a volatile reader at start-up); never another course
-    assert setpoints[0] == 40.0 and set(setpoints) == {40.0} and len(setpoints) <= 3, setpoints

@@ -29,6 +29,12 @@ def started(p: PlantProtocol) -> list:
     return p.poll(0.6, connected=True)
 
 
+def tick(p: PlantProtocol) -> list:
+    """One live tick on time: at the wall time the next state is due."""
+    published = p.k + 1 if p._published else 0
+    return p.live_tick(p.stats.wall_start + published * 0.1 / p.run.rtf + 1e-9)
+
+
 def kinds(decisions) -> list[str]:
     return [type(d).__name__ for d in decisions if not isinstance(d, Log)]
 
@@ -146,7 +152,7 @@ def test_stamps_from_the_future_and_live_commands_from_the_far_past_are_refused(
     p.poll(0.0, True)
     assert isinstance(p.poll(0.6, True)[-1], StartLive)
     for _ in range(200):  # 20 s of live steps
-        p.live_tick(1.0)
+        tick(p)
     assert p.t == pytest.approx(19.9)
     p.command(1.0, AP, int(21.0 * NS), {"pod": 0.1})  # 1.1 s ahead
     p.command(1.0, AP, int(9.8 * NS), {"pod": 0.1})  # 10.1 s behind
@@ -163,7 +169,7 @@ def test_rejection_counts_are_exact_and_the_alarm_clears_with_the_final_count():
         p.reject(AP, "malformed", f"garbage {i}")
     assert p.stats.rejected == 1000 and p.panel.is_active("rejected_input")
     for _ in range(12):
-        p.live_tick(1.0)
+        tick(p)
     assert not p.panel.is_active("rejected_input")
     cleared = [a for a in p.panel.due(p.t) if a.name == "plant/rejected_input"][-1]
     assert "1000 rejected in all" in cleared.message
@@ -173,15 +179,15 @@ def test_a_silent_contribution_returns_to_neutral_after_the_hold_time():
     p = protocol(controllers=(AP, ST), lockstep=False, duration=None, command_hold=5.0)
     p.poll(0.0, True)
     p.poll(0.6, True)
-    p.live_tick(1.0)
+    tick(p)
     p.command(1.0, AP, 0, {"pod": 0.3})
     p.command(1.0, ST, 0, {"fin": 0.2})
     for _ in range(30):  # 3 s: the stabilizer commands on, the autopilot falls silent
-        p.live_tick(1.0)
+        tick(p)
         p.command(1.0, ST, p.t_ns, {"fin": 0.2})
     assert p.command_vector() == (0.2, 0.3)
     for _ in range(25):
-        p.live_tick(1.0)
+        tick(p)
         p.command(1.0, ST, p.t_ns, {"fin": 0.2})
     assert p.command_vector() == (0.2, 0.0)  # 5 s after its last command: the autopilot's pod share to zero
     assert p.panel.is_active("command_timeout/autopilot") and not p.panel.is_active("command_timeout/stabilizer")
@@ -193,21 +199,32 @@ def test_live_ticks_publish_the_start_then_integrate_and_finish_at_the_end():
     p = protocol(lockstep=False, duration=0.2)
     p.poll(0.0, True)
     assert p.poll(0.6, True)[-1] == StartLive(0.1)
-    assert kinds(p.live_tick(1.0)) == ["PublishState"]
-    assert kinds(p.live_tick(1.1)) == ["Integrate", "PublishState"]
-    assert kinds(p.live_tick(1.2)) == ["Integrate", "PublishState"]
-    assert kinds(p.live_tick(1.3)) == ["Finished"] and p.done and p.t == pytest.approx(0.2)
+    assert kinds(tick(p)) == ["PublishState"]
+    assert kinds(tick(p)) == ["Integrate", "PublishState"]
+    assert kinds(tick(p)) == ["Integrate", "PublishState"]
+    assert kinds(tick(p)) == ["Finished"] and p.done and p.t == pytest.approx(0.2)
+
+
+def test_a_late_live_tick_catches_up_with_the_wall_clock():
+    p = protocol(lockstep=False, duration=None, rtf=10.0)
+    p.poll(0.0, True)
+    assert p.poll(0.6, True)[-1] == StartLive(0.01)
+    tick(p)
+    assert states(p.live_tick(0.6 + 0.045)) == [STEP * k for k in (1, 2, 3, 4)]  # 35 ms late at 10x: the periods due
+    assert kinds(p.live_tick(0.6 + 0.046)) == []  # a tick early: nothing is due
+    late = p.live_tick(0.6 + 10.0)  # a 10 s stall: at most max_catch_up periods at once
+    assert len(states(late)) == p.run.max_catch_up
 
 
 def test_the_console_resends_the_course_in_force_to_an_autopilot_on_another():
     p = protocol(lockstep=False, duration=None)
     p.poll(0.0, True)
     p.poll(0.6, True)
-    p.setpoint(math.radians(40))  # a user's order that the autopilot missed
     p.announced(1.0, math.radians(10))
+    p.setpoint(math.radians(40))  # a user's order that the autopilot missed
     sent = []
     for _ in range(30):
-        out = p.live_tick(1.0)
+        out = tick(p)
         p.command(1.0, AP, p.t_ns, {"pod": 0.0})
         sent += [d for d in out if isinstance(d, SendCourse)]
     assert sent and all(d.resend and d.course == pytest.approx(math.radians(40)) for d in sent)

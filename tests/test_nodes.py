@@ -85,7 +85,7 @@ def test_a_state_of_another_graph_is_not_answered(autopilot_rig):
     pub_state.publish(_state(0, 1.0, 0.0))
     assert spin_until(ex, lambda: got)
     spin_until(ex, lambda: len(got) > 1, timeout=0.3)
-    assert len(got) == 1 and ap.foreign == 1 and ap.core.panel.is_active("foreign_publisher")
+    assert len(got) == 1 and ap.foreign == 1 and ap.core.panel.is_active("foreign_input")
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), 1e308])

@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 import pytest
 
-from ship_bridge.bag import LogError, TruncatedLogWarning, check_metadata, load_log, mcap_file, read_messages
+from ship_bridge.bag import LogError, TruncatedLogWarning, check_metadata, load_log, mcap_file, read_messages, reindex
 from ship_msgs import topics as T
 
 N_MAX = 4000
@@ -91,7 +91,7 @@ def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
         ex.shutdown()
         node.destroy_node()
     assert rec.returncode == -signal.SIGKILL
-    assert not (out / "metadata.yaml").exists()
+    assert (out / "metadata.yaml").exists()  # written at the start and kept current, not only at the end
 
     with pytest.warns(TruncatedLogWarning, match="truncated MCAP"):
         log = load_log(out)
@@ -107,6 +107,18 @@ def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
 
     with pytest.raises(LogError, match=r"truncated MCAP \(no footer: was the recorder killed\?\)"):
         load_log(out, allow_truncated=False)
-    with pytest.raises(LogError, match="no metadata.yaml"):
-        check_metadata(out, log)
     assert mcap_file(out).stat().st_size > 0
+
+    # the recovery bringup runs after a recorder's death, and scripts/reindex.py by hand: rosbags opens the log
+    from rosbags.highlevel import AnyReader
+
+    kept = reindex(out)
+    assert kept == {mcap_file(out).name: len(log.messages)}
+    check_metadata(out)  # metadata.yaml agrees with the recovered file
+    with AnyReader([out]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        states = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=[c for c in reader.connections
+                                                                                                   if c.topic == T.STATE.name])]
+    assert counts == {t: sum(1 for m in log.messages if m.topic == t) for t in sent}
+    assert [round(s.position[0] / 0.001) for s in states] == list(range(len(states)))
+    assert not load_log(out, allow_truncated=False).truncated

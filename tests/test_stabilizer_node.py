@@ -81,7 +81,7 @@ def test_invalid_state_and_missing_gain_command_zero_with_alarms(cruise):
     core = StabilizerCore(controller, model, switch_on_time=0.0)
     assert list(core.invalid_state(0, "NaN roll")) == [0.0, 0.0] and core.panel.is_active("rejected_input")
     assert list(core.state(50, _state(50))) != [0.0, 0.0] and not core.panel.is_active("rejected_input")
-    assert list(core.state(10, _state(10))) == [0.0, 0.0] and core.rejected == 2  # older than the last state: refused
+    assert core.state(10, _state(10)) is None and core.rejected == 2  # older than the last state: refused, not answered
     ungained = StabilizerCore(None, model, switch_on_time=0.0)
     assert list(ungained.state(0, _state(0))) == [0.0, 0.0] and ungained.panel.is_active("no_valid_gains")
 

@@ -8,9 +8,9 @@
   is the autopilot's (:mod:`roll_stabilizer.sharing`);
 - its feedback on the pod uses its own share of the pod angle, from the pod servo model run on its
   own commands;
-- a state that fails validation, or whose stamp is off the timeline
-  (:class:`ship_base.stamps.Timeline`), is answered with zero and ``rejected_input``; without a
-  valid gain (a failed design) every answer is zero, with ``no_valid_gains``.
+- a state that fails validation is answered with zero and ``rejected_input``; one whose stamp is
+  off the timeline (:class:`ship_base.stamps.Timeline`: stale, forged) is counted and not
+  answered; without a valid gain (a failed design) every answer is zero, with ``no_valid_gains``.
 """
 
 from __future__ import annotations
@@ -59,11 +59,13 @@ class StabilizerCore:
         if controller is None:
             self.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid stabilizer gain: fins and pods held at zero", Level.ERROR)
 
-    def state(self, stamp_ns: int, joints: dict[str, tuple[float, float]]) -> np.ndarray:
-        """The command ``[alpha_c, delta_c]`` [rad] answering a valid state (``REQUIRED`` joints present)."""
+    def state(self, stamp_ns: int, joints: dict[str, tuple[float, float]]) -> Optional[np.ndarray]:
+        """The command ``[alpha_c, delta_c]`` [rad] answering a valid state (``REQUIRED`` joints present); None: not answered."""
         verdict = self.timeline.check(stamp_ns)
-        if not verdict.accepted:
-            return self.invalid_state(stamp_ns, verdict.reason, on_timeline=False)
+        if not verdict.accepted:  # off the timeline (stale, forged): counted, not answered
+            self.rejected += 1
+            self.panel.raise_(AlarmName.REJECTED_INPUT, f"rejected state: {verdict.reason}", Level.WARN, count=self.rejected)
+            return None
         if verdict.resync:
             self.panel.raise_(AlarmName.TIME_JUMP, verdict.reason, Level.WARN)
         self.now_ns = stamp_ns
@@ -78,9 +80,9 @@ class StabilizerCore:
         self.share = self.pod_model.step(self.share, float(u[1]))
         return u
 
-    def invalid_state(self, stamp_ns: int, reason: str, on_timeline: bool = True) -> np.ndarray:
+    def invalid_state(self, stamp_ns: int, reason: str) -> np.ndarray:
         """A state that failed validation: fins and pods to zero, counted and alarmed."""
-        if on_timeline and self.timeline.check(stamp_ns).accepted:
+        if self.timeline.check(stamp_ns).accepted:
             self.now_ns = stamp_ns
         self.rejected += 1
         self.panel.raise_(AlarmName.REJECTED_INPUT, f"rejected state: {reason}; fins and pods to zero", Level.WARN, count=self.rejected)

@@ -38,10 +38,13 @@ class StabilizerNode:
         This graph's identity: states of other graphs are not answered.
     wait_subscribers : int
         Subscribers the command topic needs before the node listens to the state.
+    controllers : sequence of str
+        The run's controllers (who may publish the command topics; others are alarmed).
     context : rclpy.Context, optional
     """
 
-    def __init__(self, core: StabilizerCore, graph_id: str, wait_subscribers: int = 0, context=None):
+    def __init__(self, core: StabilizerCore, graph_id: str, wait_subscribers: int = 0, controllers: Sequence[str] = (T.STABILIZER,),
+                 context=None):
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
@@ -57,6 +60,8 @@ class StabilizerNode:
         self.cpu = rosenv.CpuMeter()
         self.pub_command = rosenv.publisher(self.node, T.STABILIZER_COMMAND)
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
+        self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
+        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         self.wait_subscribers = wait_subscribers
         self._state_sub = None
         self._timer = self.node.create_timer(0.02, self._maybe_listen, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -94,10 +99,12 @@ class StabilizerNode:
             return
         if frame != self.frame:
             self.foreign += 1
-            self.core.panel.raise_(AlarmName.FOREIGN_PUBLISHER, f"state of another graph ({self.conv.short(frame)}) on "
+            self.core.panel.raise_(AlarmName.FOREIGN_INPUT, f"states of another graph ({self.conv.short(frame)}) on "
                                    f"{T.STATE.name}: not answered", Level.ERROR, frame_id=frame[:60], count=self.foreign)
             return
-        self._answer(ns, self.core.state(ns, joints))
+        u = self.core.state(ns, joints)
+        if u is not None:
+            self._answer(ns, u)
 
 
     def stats(self) -> dict:
@@ -151,7 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
     def make() -> StabilizerNode:
-        node = StabilizerNode(core, spec.graph_id, args.wait_subscribers)
+        node = StabilizerNode(core, spec.graph_id, args.wait_subscribers, controllers=spec.scenario.controllers)
         (node.log.info if core.controller is not None else node.log.error)(message)
         return node
 

@@ -10,14 +10,14 @@ state that failed validation) and returns what to publish. The rules (README, fa
 - **Course**: a valid setpoint is in force at once; a changed course is announced (a flood of one
   value is announced once). An invalid one is counted, alarmed and ignored.
 - **Stamps**: gyro time only goes forward, by at most ``max_gap`` per state; an outlier is
-  refused and answered with the held command; a new timeline (a restarted plant, a stall) is
-  taken after a few agreeing stamps, with the ``time_jump`` alarm naming the cause
+  refused (counted, not answered: no plant waits for it); a new timeline (a restarted plant, a
+  stall) is taken after a few agreeing stamps, with the ``time_jump`` alarm naming the cause
   (:class:`ship_base.stamps.Timeline`).
 - **Gyro watchdog**: an invalid state is answered with the last command; once no valid state has
   come for ``gyro_timeout`` of sim time, midships and ``gyro_timeout`` (a ship with a dead gyro
   goes straight instead of circling on a held helm). Sim time is the states' own stamps: no
   ``/clock`` is read, so no message on it can stop or steer the autopilot.
-- Every state is answered (lockstep waits for it), stamped with the state's stamp.
+- Every state on the timeline is answered (lockstep waits for it), stamped with the state's stamp.
 """
 
 from __future__ import annotations
@@ -78,6 +78,7 @@ class AutopilotCore:
         self.now_ns = 0  # sim time of the last accepted stamp
         self._matched_at: Optional[float] = None
         self._resync_at: Optional[float] = None
+        self._foreign_at: Optional[float] = None
         if gains is None:
             self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
 
@@ -119,8 +120,8 @@ class AutopilotCore:
     def state(self, stamp_ns: int, heading: float, rate: float) -> Reply:
         """A valid gyro state (heading [rad], rate [rad/s]) stamped ``stamp_ns``: the command that answers it."""
         verdict = self.timeline.check(stamp_ns)
-        if not verdict.accepted:  # off the timeline: answered, but sim time does not move
-            return self._hold(stamp_ns, verdict.reason)
+        if not verdict.accepted:
+            return self._off_timeline(verdict.reason)
         if verdict.resync:
             self._resynchronised(verdict.reason)
         now = stamp_ns / NS
@@ -145,11 +146,17 @@ class AutopilotCore:
         """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""
         verdict = self.timeline.check(stamp_ns)
         if not verdict.accepted:
-            return self._hold(stamp_ns, f"{reason}; {verdict.reason}")
+            return self._off_timeline(f"{reason}; {verdict.reason}")
         if verdict.resync:
             self._resynchronised(verdict.reason)
         self.now_ns = stamp_ns
         return self._hold(stamp_ns, reason)
+
+    def _off_timeline(self, reason: str) -> Reply:
+        """A state whose stamp is off the gyro's timeline (a stale duplicate, a forged or corrupt stamp): counted and
+        alarmed, not answered (no plant waits for a step that is not its current one), and sim time does not move."""
+        self.sup.on_rejected(self.now_ns / NS, "gyro state", reason)
+        return Reply()
 
     def _hold(self, stamp_ns: int, reason: str) -> Reply:
         self.sup.on_rejected(self.now_ns / NS, "gyro state", reason)
@@ -157,12 +164,21 @@ class AutopilotCore:
         self.last_command = command
         return Reply(command=command, stamp_ns=stamp_ns)
 
+    def foreign_state(self, frame: str, count: int) -> None:
+        """A state of another graph (its ``frame_id``): not answered, alarmed until 10 s of own sim time pass without one."""
+        self.panel.raise_(AlarmName.FOREIGN_INPUT, f"states of another graph ({frame[:60]}) on /ship/state: not answered",
+                          Level.ERROR, frame_id=frame[:60], count=count)
+        self._foreign_at = self.now_ns / NS
+
     def _resynchronised(self, cause: str) -> None:
         self.panel.raise_(AlarmName.TIME_JUMP, cause, Level.WARN)
         self._resync_at = self.timeline.last / NS
 
     def _tick(self, now: float) -> None:
         self.sup.tick(now)
+        if self._foreign_at is not None and now - self._foreign_at >= self.config.rejected_clear:
+            self.panel.clear(AlarmName.FOREIGN_INPUT, f"no state of another graph for {self.config.rejected_clear:g} s")
+            self._foreign_at = None
         if self._resync_at is not None and now - self._resync_at >= self.config.rejected_clear:
             self.panel.clear(AlarmName.TIME_JUMP, f"gyro time steady for {self.config.rejected_clear:g} s")
             self._resync_at = None

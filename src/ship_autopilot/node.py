@@ -20,7 +20,7 @@ from typing import Optional, Sequence
 from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Reply
 from ship_autopilot.pd import PDGains, load_gains
 from ship_autopilot.supervision import AutopilotConfig
-from ship_base.alarms import AlarmName, Level, Throttle
+from ship_base.alarms import Throttle
 from ship_base.config import ConfigError, load_file, resolve
 from ship_msgs import rosenv
 from ship_msgs import topics as T
@@ -45,11 +45,13 @@ class AutopilotNode:
     wait_for_course : bool
         Once connected, wait up to the core's ``engage_wait`` for the course in force before
         engaging (a restarted autopilot: the plant re-sends the course to a silent one).
+    controllers : sequence of str
+        The run's controllers (who may publish the command topics; others are alarmed).
     context : rclpy.Context, optional
     """
 
     def __init__(self, core: AutopilotCore, steering_joint: str, graph_id: str, wait_subscribers: int = 0, wait_for_course: bool = False,
-                 context=None):
+                 controllers: Sequence[str] = (T.AUTOPILOT,), context=None):
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
@@ -67,7 +69,9 @@ class AutopilotNode:
         self.pub_command = rosenv.publisher(self.node, T.RUDDER_COMMAND)
         self.pub_set_course = rosenv.publisher(self.node, T.SET_COURSE)
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
-        rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True)
+        rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=T.COURSE_SETPOINT.qos.subscriber(T.INBOUND_DEPTH))
+        self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
+        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         self.wait_subscribers = wait_subscribers
         self.wait_for_course = wait_for_course
         self._state_sub = None
@@ -91,6 +95,8 @@ class AutopilotNode:
             self.pub_command.publish(self.conv.joint_state_bytes(reply.stamp_ns, self.frame, self.joint, (reply.command,)))
         if reply.announce is not None:
             self.pub_set_course.publish(self.conv.degrees(reply.announce, wrap=True))
+        if self.core.timeline.last is None:
+            return  # no sim time yet: the alarms wait in the panel for the first state
         due = self.core.panel.due(self.core.now_ns * 1e-9)
         if due:
             self.pub_diag.publish(self.conv.diagnostics(self.core.now_ns, due, self.frame))
@@ -124,8 +130,7 @@ class AutopilotNode:
             return
         if frame != self.frame:
             self.foreign += 1
-            self.core.panel.raise_(AlarmName.FOREIGN_PUBLISHER, f"state of another graph ({self.conv.short(frame)}) on "
-                                   f"{T.STATE.name}: not answered", Level.ERROR, frame_id=frame[:60], count=self.foreign)
+            self.core.foreign_state(frame, self.foreign)
             return
         heading, rate = joints["yaw"]
         if math.isnan(rate):
@@ -191,7 +196,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"autopilot: {problem}; no valid gains, rudder held midships", file=sys.stderr)
 
     def make() -> AutopilotNode:
-        ap = AutopilotNode(core, info.steering_joint, spec.graph_id, args.wait_subscribers, wait_for_course=args.restarted)
+        ap = AutopilotNode(core, info.steering_joint, spec.graph_id, args.wait_subscribers, wait_for_course=args.restarted,
+                           controllers=spec.scenario.controllers)
         if core.gains is not None:
             ap.log.info(f"gains kp={core.gains.kp:g} kd={core.gains.kd:g} s; steering {info.steering_joint} "
                         f"limit {math.degrees(info.steering_limit):g} deg")

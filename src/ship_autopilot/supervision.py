@@ -92,5 +92,5 @@ class Supervisor:
     def tick(self, now: float) -> None:
         """Time-based clearing (call on every state)."""
         if self.last_rejected is not None and now - self.last_rejected >= self.config.rejected_clear:
-            self.panel.clear(AlarmName.REJECTED_INPUT, f"no rejected input for {self.config.rejected_clear:g} s")
+            self.panel.clear(AlarmName.REJECTED_INPUT, f"no rejected input for {self.config.rejected_clear:g} s ({self.rejected} rejected in all)")
             self.last_rejected = None

@@ -35,7 +35,8 @@ class AlarmName:
     NO_VALID_GAINS = "no_valid_gains"
     CONTROLLER_LOST = "controller_lost"
     TIME_JUMP = "time_jump"
-    FOREIGN_PUBLISHER = "foreign_publisher"
+    FOREIGN_PUBLISHER = "foreign_publisher"  # a node outside the graph, or a second graph, publishes a machine topic
+    FOREIGN_INPUT = "foreign_input"  # a message of another graph (its frame_id) was refused
 
 
 @dataclass(frozen=True)

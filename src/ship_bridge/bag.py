@@ -141,6 +141,9 @@ class _FlushingStream:
     def tell(self) -> int:
         return self._f.tell()
 
+    def flush(self) -> None:
+        self._f.flush()
+
 
 @dataclass
 class _Channel:
@@ -150,26 +153,39 @@ class _Channel:
 
 
 class BagWriter:
-    """Write CDR messages of contract topics to ``<directory>/<name>_0.mcap`` and ``metadata.yaml``.
+    """Write CDR messages of contract topics to ``<directory>/<name>_<index>.mcap`` and keep ``metadata.yaml`` current.
 
-    Messages go into zstd-compressed chunks of ``chunk_size`` bytes; a process killed mid-run
-    leaves every finished chunk readable. ``close`` writes the summary and ``metadata.yaml``.
+    Messages go into zstd-compressed chunks of ``chunk_size`` bytes, or of a second of wall time,
+    whichever is first; a process killed mid-run leaves every finished chunk readable (and
+    :func:`reindex` makes the file complete again).
+    ``metadata.yaml`` is written at the start and every few seconds, listing every file of the
+    bag; ``close`` writes the summary, the rosbag2 record and the final ``metadata.yaml``. A
+    recorder restarted after a crash writes the next index into the same directory.
     """
 
-    def __init__(self, directory: Path, topics: Sequence[Topic], chunk_size: int = 256 * 1024):
+    METADATA_EVERY = 2.0  # wall s between updates of metadata.yaml while recording
+    CHUNK_EVERY = 1.0  # wall s after which an unfinished chunk is written anyway: a SIGKILL loses at most this much
+
+    def __init__(self, directory: Path, topics: Sequence[Topic], chunk_size: int = 256 * 1024, index: int = 0):
+        import time
+
         from mcap.writer import CompressionType, Writer
 
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
-        self.mcap_path = self.directory / f"{self.directory.name}_0.mcap"
+        self.mcap_path = self.directory / f"{self.directory.name}_{index}.mcap"
         if self.mcap_path.exists():
-            raise LogError(f"{self.mcap_path}: a log is already there; expected a new run directory")
+            raise LogError(f"{self.mcap_path}: a log is already there; expected a new run directory or the next file index")
+        self._earlier = [_file_entry(p) for p in sorted(self.directory.glob("*.mcap"), key=_file_index) if _file_index(p)[0] < index]
         self._file = open(self.mcap_path, "wb")
         self._writer = Writer(_FlushingStream(self._file), chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="ship-bridge")
         self._channels: dict[str, _Channel] = {}
         self._first: int | None = None
         self._last: int | None = None
+        self._clock = time.monotonic
+        self._next_metadata = 0.0
+        self._next_chunk = self._clock() + self.CHUNK_EVERY
         for topic in topics:
             schema_id = self._writer.register_schema(
                 name=topic.type_name, encoding="ros2msg", data=message_definition(topic.type_name).encode()
@@ -181,6 +197,7 @@ class BagWriter:
                 metadata={"offered_qos_profiles": _qos_yaml(topic), "topic_type_hash": type_hash(topic.type_name)},
             )
             self._channels[topic.name] = _Channel(topic, channel_id)
+        self.write_metadata()
 
     def write(self, topic_name: str, cdr: bytes, log_time_ns: int) -> None:
         """Append one serialized message with its log time [ns]."""
@@ -189,63 +206,187 @@ class BagWriter:
         ch.count += 1
         self._first = log_time_ns if self._first is None else min(self._first, log_time_ns)
         self._last = log_time_ns if self._last is None else max(self._last, log_time_ns)
+        if ch.count % 64 == 0:
+            self.tick()
+
+    def tick(self) -> None:
+        """Write the chunk in progress once it is ``CHUNK_EVERY`` old, and ``metadata.yaml`` every ``METADATA_EVERY``
+        (the recorder also calls this from a timer, for quiet topics)."""
+        now = self._clock()
+        if now >= self._next_chunk:
+            self._writer.flush()
+            self._next_chunk = now + self.CHUNK_EVERY
+        if now >= self._next_metadata:
+            self.write_metadata()
 
     @property
     def counts(self) -> dict[str, int]:
         return {name: ch.count for name, ch in self._channels.items()}
+
+    def _entry(self) -> dict[str, Any]:
+        return {"path": self.mcap_path.name, "start": self._first, "end": self._last,
+                "counts": self.counts, "topics": {name: _topic_metadata_of(ch.topic) for name, ch in self._channels.items()}}
+
+    def write_metadata(self) -> None:
+        """``metadata.yaml`` for the files so far (this one with what it holds now)."""
+        _write_metadata(self.directory, [*self._earlier, self._entry()])
+        self._next_metadata = self._clock() + self.METADATA_EVERY
 
     def close(self, custom_data: dict[str, str] | None = None) -> Path:
         """Finish the MCAP (rosbag2 metadata record, summary, footer) and write ``metadata.yaml``.
 
         Returns the log directory.
         """
-        info = self._bag_information(dict(custom_data or {}))
+        info = bag_information([*self._earlier, self._entry()], dict(custom_data or {}))
         serialized = yaml.safe_dump(info, sort_keys=False)
         self._writer.add_metadata(ROSBAG2_RECORD, {"serialized_metadata": serialized, "ROS_DISTRO": ROS_DISTRO})
         self._writer.finish()
         self._file.close()
-        (self.directory / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        _write_metadata(self.directory, [*self._earlier, self._entry()], dict(custom_data or {}))
         return self.directory
 
-    def _bag_information(self, custom_data: dict[str, str]) -> dict[str, Any]:
-        """``rosbag2_bagfile_information`` (metadata version 9) of what was written."""
-        start = self._first or 0
-        duration = (self._last or 0) - start
-        total = sum(ch.count for ch in self._channels.values())
-        return {
-            "version": METADATA_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total,
-            "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": ch.topic.name,
-                        "type": ch.topic.type_name,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": [ch.topic.qos.to_rosbag2()],
-                        "type_description_hash": type_hash(ch.topic.type_name),
-                    },
-                    "message_count": ch.count,
-                }
-                for ch in self._channels.values()
-                if ch.count > 0  # rosbags skips a topic listed with 0 messages
-            ],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self.mcap_path.name],
-            "files": [
-                {
-                    "path": self.mcap_path.name,
-                    "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": duration},
-                    "message_count": total,
-                }
-            ],
-            "custom_data": custom_data,
-            "ros_distro": ROS_DISTRO,
-        }
+
+def _topic_metadata_of(topic: Topic) -> dict[str, Any]:
+    return {"name": topic.name, "type": topic.type_name, "serialization_format": "cdr",
+            "offered_qos_profiles": [topic.qos.to_rosbag2()], "type_description_hash": type_hash(topic.type_name)}
+
+
+def bag_information(entries: list[dict[str, Any]], custom_data: dict[str, str] | None = None) -> dict[str, Any]:
+    """``rosbag2_bagfile_information`` (metadata version 9) of a bag's files.
+
+    ``entries``: per file, ``path`` (name), ``start``/``end`` log times [ns] (None when empty),
+    ``counts`` per topic and ``topics``: the rosbag2 ``topic_metadata`` of each topic.
+    """
+    starts = [e["start"] for e in entries if e["start"] is not None]
+    ends = [e["end"] for e in entries if e["end"] is not None]
+    start = min(starts) if starts else 0
+    duration = (max(ends) if ends else 0) - start
+    counts: dict[str, int] = {}
+    topics: dict[str, dict[str, Any]] = {}
+    for e in entries:
+        for name, n in e["counts"].items():
+            counts[name] = counts.get(name, 0) + n
+        for name, meta in e["topics"].items():
+            topics.setdefault(name, meta)
+    return {
+        "version": METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": sum(counts.values()),
+        "topics_with_message_count": [
+            {"topic_metadata": topics[name], "message_count": n}
+            for name, n in counts.items() if n > 0  # rosbags skips a topic listed with 0 messages
+        ],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [e["path"] for e in entries],
+        "files": [
+            {
+                "path": e["path"],
+                "starting_time": {"nanoseconds_since_epoch": e["start"] or 0},
+                "duration": {"nanoseconds": (e["end"] or 0) - (e["start"] or 0)},
+                "message_count": sum(e["counts"].values()),
+            }
+            for e in entries
+        ],
+        "custom_data": dict(custom_data or {}),
+        "ros_distro": ROS_DISTRO,
+    }
+
+
+def _write_metadata(directory: Path, entries: list[dict[str, Any]], custom_data: dict[str, str] | None = None) -> None:
+    """Write ``metadata.yaml`` atomically (a reader never sees half a file)."""
+    import os
+
+    text = yaml.safe_dump({"rosbag2_bagfile_information": bag_information(entries, custom_data)}, sort_keys=False)
+    tmp = directory / ".metadata.yaml.tmp"
+    tmp.write_text(text)
+    os.replace(tmp, directory / "metadata.yaml")
+
+
+def _file_index(path: Path) -> tuple[int, str]:
+    """Index of ``<run>_<index>.mcap`` (0 if the name has none), and the name, for ordering."""
+    tail = path.stem.rsplit("_", 1)[-1]
+    return (int(tail) if tail.isdigit() else 0, path.name)
+
+
+def _file_entry(path: Path) -> dict[str, Any]:
+    """A :func:`bag_information` entry for one complete ``.mcap`` file, from its summary."""
+    f = _File(path)
+    by_id = f.channels()
+    per_id, start, end = f.counts()
+    counts: dict[str, int] = {}
+    topics: dict[str, dict[str, Any]] = {}
+    for cid, ch in by_id.items():
+        counts[ch.topic] = counts.get(ch.topic, 0) + per_id.get(cid, 0)
+        topics.setdefault(ch.topic, {"name": ch.topic, "type": ch.type_name, "serialization_format": ch.message_encoding,
+                                     "offered_qos_profiles": ch.offered_qos_profiles,
+                                     "type_description_hash": ch.metadata.get("topic_type_hash", "")})
+    return {"path": path.name, "start": start, "end": end, "counts": counts, "topics": topics}
+
+
+def recover(path: Path) -> int:
+    """Rewrite a truncated ``.mcap`` (no summary, no footer) as a complete file holding its readable prefix.
+
+    What ``mcap recover`` does for the MCAP command line: every schema, channel, message and
+    metadata record up to the first unreadable one, re-chunked, with a summary and a footer, so
+    that every reader (rosbags, ``ros2 bag``, Foxglove) opens it. Returns the messages kept.
+
+    Raises
+    ------
+    LogError
+        The file is not an MCAP, or not a ROS 2 one.
+    """
+    import os
+
+    from mcap.records import Channel, Message, Metadata, Schema
+    from mcap.writer import CompressionType, Writer
+
+    f = _File(path)
+    if not f.truncated:
+        return sum(f.counts()[0].values())
+    tmp = path.with_suffix(".mcap.recovering")
+    schemas: dict[int, int] = {}
+    channels: dict[int, int] = {}
+    n = 0
+    with open(tmp, "wb") as out:
+        w = Writer(out, compression=CompressionType.ZSTD)
+        w.start(profile=f.profile, library="ship-bridge recover")
+        for record in f._records():
+            if isinstance(record, Schema) and record.id not in schemas:
+                schemas[record.id] = w.register_schema(record.name, record.encoding, record.data)
+            elif isinstance(record, Channel) and record.id not in channels:
+                channels[record.id] = w.register_channel(record.topic, record.message_encoding, schemas.get(record.schema_id, 0),
+                                                         dict(record.metadata))
+            elif isinstance(record, Message) and record.channel_id in channels:
+                w.add_message(channels[record.channel_id], record.log_time, record.data, record.publish_time, record.sequence)
+                n += 1
+            elif isinstance(record, Metadata):
+                w.add_metadata(record.name, dict(record.metadata))
+        w.finish()
+    os.replace(tmp, path)
+    return n
+
+
+def reindex(log_dir: str | Path) -> dict[str, int]:
+    """Make a log directory whole again, the way ``ros2 bag reindex`` does: recover truncated files, rewrite ``metadata.yaml``.
+
+    Returns the messages kept per file. A complete log is left as it is, except its metadata,
+    which is rewritten from the files.
+
+    Raises
+    ------
+    LogError
+        Not a log directory, or a file that is not a ROS 2 MCAP.
+    """
+    directory = Path(log_dir)
+    if not directory.is_dir():
+        raise LogError(f"{directory}: not a log directory")
+    files = mcap_files(directory)
+    kept = {p.name: recover(p) for p in files}
+    _write_metadata(directory, [_file_entry(p) for p in files])
+    return kept
 
 
 def mcap_files(log: str | Path) -> list[Path]:
@@ -258,11 +399,7 @@ def mcap_files(log: str | Path) -> list[Path]:
     """
     p = Path(log)
     if p.is_dir():
-        def index(f: Path) -> tuple[int, str]:
-            tail = f.stem.rsplit("_", 1)[-1]
-            return (int(tail) if tail.isdigit() else 0, f.name)
-
-        files = sorted(p.glob("*.mcap"), key=index)
+        files = sorted(p.glob("*.mcap"), key=_file_index)
         if not files:
             raise LogError(f"{p}: no .mcap file in the log directory")
     elif p.is_file():

@@ -72,9 +72,15 @@ def start(role: str, module: str, args: Sequence[str], env: dict[str, str]) -> C
 
 @dataclass
 class Watch:
-    """Bringup's watch over its children: report a death once, restart controllers if asked."""
+    """Bringup's watch over its children: report a death once; restart controllers if asked, the recorder always.
+
+    A dead recorder's truncated file is recovered (:func:`ship_bridge.bag.reindex`) and a new
+    recorder writes the next file of the same bag; the gap between the two files is reported in
+    the summary. A dead plant ends the run, reported as incomplete.
+    """
 
     env: dict[str, str]
+    log_dir: Path
     restart: bool = False
     max_restarts: int = 3
     events: list[dict] = field(default_factory=list)
@@ -88,15 +94,37 @@ class Watch:
                 continue  # the end of the run
             c.reported = True
             event = {"role": c.role, "exit_code": code, "wall_s": round(time.monotonic() - t0, 2), "restarted": False}
-            restartable = c.role in T.CONTROLLERS and self.restart and c.restarts < self.max_restarts
-            then = ("; restarting it" if restartable else "; the plant holds, then neutralises, its commands") if c.role in T.CONTROLLERS else ""
+            if c.role == T.RECORDER:
+                restartable = c.restarts < self.max_restarts
+                then = "; recovering its file and recording on into the next one" if restartable else ""
+            elif c.role in T.CONTROLLERS:
+                restartable = self.restart and c.restarts < self.max_restarts
+                then = "; restarting it" if restartable else "; the plant holds, then neutralises, its commands"
+            else:
+                restartable, then = False, "; the run is incomplete"
             print(f"bringup: {c.role} died (exit code {code}) {event['wall_s']} s into the run{then}", file=sys.stderr, flush=True)
             if restartable:
-                again = c.args if "--restarted" in c.args else (*c.args, "--restarted")
-                children[i] = start(c.role, c.module, again, self.env)
-                children[i].restarts = c.restarts + 1
+                children[i] = self._restart(c)
                 event["restarted"] = True
             self.events.append(event)
+
+    def _restart(self, c: Child) -> Child:
+        args = list(c.args)
+        if c.role == T.RECORDER:
+            from ship_bridge.bag import LogError, reindex
+
+            try:
+                reindex(self.log_dir)
+            except LogError as exc:
+                print(f"bringup: the recorder's file could not be recovered: {exc}", file=sys.stderr, flush=True)
+            index = c.restarts + 1
+            args = [a.replace(f"{T.RECORDER}.json", f"{T.RECORDER}-{index}.json") for a in args if not a.startswith("--file-index=")]
+            args.append(f"--file-index={index}")
+        elif "--restarted" not in args:
+            args.append("--restarted")
+        child = start(c.role, c.module, args, self.env)
+        child.restarts = c.restarts + 1
+        return child
 
 
 def stop(children: Sequence[Child]) -> dict[str, int]:
@@ -225,6 +253,73 @@ def _status_loop(children: list[Child], watch: Watch, t0: float, signals: Signal
         rclpy.try_shutdown()
 
 
+class DomainProbe:
+    """Looks, in a thread, for a running graph on this ROS domain while bringup checks its configuration.
+
+    A running graph is one whose ``/ship/state`` is live: a state message arrives. The probe looks
+    for ``window`` wall seconds, and up to 2 s longer while a publisher of states is known. (Node
+    names alone would mislead: a process killed by SIGKILL stays in the ROS graph until its lease
+    runs out, some 20 s later.)
+    """
+
+    def __init__(self, window: float = 1.0):
+        import threading
+
+        self.window = window
+        self.cancelled = False
+        self.states = 0
+        self.publishers: list[str] = []
+        self.error: Optional[str] = None
+        self._thread = threading.Thread(target=self._run, name="domain-probe", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        import rclpy
+        from rclpy.signals import SignalHandlerOptions
+
+        context = rclpy.Context()
+        try:
+            rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+            node = rclpy.create_node(f"bringup_probe_{os.getpid()}", context=context)
+            from rclpy.executors import SingleThreadedExecutor
+
+            ex = SingleThreadedExecutor(context=context)
+            ex.add_node(node)
+            node.create_subscription(T.STATE.msg_class, T.STATE.name, lambda _: setattr(self, "states", self.states + 1),
+                                     T.STATE.qos.recorder(), raw=True)
+            start = time.monotonic()
+            while not self.states and not self.cancelled:
+                waited = time.monotonic() - start
+                others = node.count_publishers(T.STATE.name) or len(node.get_node_names()) > 1
+                if waited > self.window + 2.0 or (waited > self.window and not others):
+                    break  # nobody on the domain (a busy graph answers discovery late: anyone there gets 2 s more)
+                ex.spin_once(timeout_sec=0.05)
+            end = time.monotonic() + (0.5 if self.states else 0.0)  # the publisher's node name arrives a little later
+            while time.monotonic() < end:
+                ex.spin_once(timeout_sec=0.05)
+            self.publishers = sorted({i.node_name for i in node.get_publishers_info_by_topic(T.STATE.name)} - {"_NODE_NAME_UNKNOWN_"})
+        except Exception as exc:  # a probe that cannot look must not stop the run; say so
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            rclpy.try_shutdown(context=context)
+
+    def cancel(self) -> None:
+        """Stop looking (bringup is leaving): the thread's ROS context must be shut down before the process exits."""
+        self.cancelled = True
+        self._thread.join()
+
+    def result(self) -> Optional[str]:
+        """Why this domain is taken (one line), or None."""
+        self._thread.join()
+        if not self.states:
+            return None
+        domain = os.environ.get("ROS_DOMAIN_ID", "0")
+        other = (int(domain) + 1) % rosenv.SAFE_DOMAINS.stop if domain.isdigit() else 1
+        return (f"ROS_DOMAIN_ID {domain} already holds a running ship-bridge graph (its /ship/state is live, published by "
+                f"{', '.join(self.publishers) or 'a plant'}); stop it, or start this one on another domain, e.g. "
+                f"ROS_DOMAIN_ID={other} python scripts/bringup.py ...")
+
+
 @dataclass(frozen=True)
 class Plan:
     """A validated run, before any process starts."""
@@ -329,47 +424,69 @@ def main(argv: Sequence[str] | None = None) -> int:
     signals.install()
     env = rosenv.configure(dict(os.environ))
     os.environ.update(env)
+    cleaned = rosenv.clean_stale_shm()  # shared memory left by processes killed earlier
+    if cleaned:
+        print(f"bringup: removed {len(cleaned) // 2} stale Fast DDS shared-memory segment(s) of dead processes", flush=True)
+    probe = DomainProbe()
     try:
         p = plan(args)
     except ConfigError as exc:
+        probe.cancel()
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
+    taken = probe.result()
+    if taken:
+        import shutil
+
+        shutil.rmtree(p.log_dir, ignore_errors=True)
+        print(f"bringup: {taken}", file=sys.stderr)
+        return 2
+    if probe.error:
+        print(f"bringup: could not look for another graph on the domain ({probe.error}); starting anyway", file=sys.stderr)
     scenario = p.spec.scenario
     children: list[Child] = []
-    watch = Watch(env, restart=args.restart)
+    watch = Watch(env, p.log_dir, restart=args.restart)
     wall0 = time.monotonic()
     failed_start: Optional[Child] = None
     try:
         if not signals.caught:
-            recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir)], env)
+            recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
             ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env) for role in scenario.controllers]
             plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env)
             children = [plant, *ctrl, recorder]
             print(f"bringup: {'live' if not p.spec.lockstep else 'scenario'} {scenario.name} ({scenario.vessel}) -> {p.log_dir}", flush=True)
         if p.spec.lockstep:
             while children and plant.alive and not signals.caught:
-                failed_start = next((c for c in children if c.proc.poll() == STARTUP_FAILURE), None)
+                failed_start = next((c for c in children if c.restarts == 0 and c.proc.poll() == STARTUP_FAILURE), None)
                 if failed_start:
                     break
                 watch.check(children, wall0)
                 time.sleep(0.05)
         elif children:
             _status_loop(children, watch, wall0, signals)
+            failed_start = failed_start or next((c for c in children if c.restarts == 0 and c.proc.poll() == STARTUP_FAILURE), None)
+        if children and failed_start is None:
+            watch.check(children, wall0)  # a plant that died ended the loop: report it
     finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not leave orphans
-        codes = {}
+        codes = {}  # Ctrl-C from here on only sets the flag: the children are stopped in order, the summary written
         if children:
             plant, *others = children
             codes.update(stop([plant]))
             time.sleep(0.3)  # let the last answers reach the recorder
             codes.update(stop(others[:-1]))
             codes.update(stop(others[-1:]))
-        signal.signal(signal.SIGINT, signal.SIG_DFL)
     if failed_start is not None:
+        import shutil
+
+        shutil.rmtree(p.log_dir, ignore_errors=True)  # nothing of this run was recorded
         print(f"bringup: the {failed_start.role} could not start (exit code {STARTUP_FAILURE}); see its line above", file=sys.stderr)
         return 2
     if not children:
-        return 0  # interrupted before anything started
+        import shutil
+
+        shutil.rmtree(p.log_dir, ignore_errors=True)  # nothing was recorded
+        print(f"bringup: stopped by {signals.caught} before the graph started", flush=True)
+        return 0
     wall = time.monotonic() - wall0
     nodes = _read_stats(p.log_dir)
     summary = {"scenario": scenario.name, "vessel": scenario.vessel, "seed": scenario.seed, "graph_id": p.spec.graph_id,
@@ -377,16 +494,64 @@ def main(argv: Sequence[str] | None = None) -> int:
                "child_failures": watch.events, "plant": nodes.get(T.PLANT), "nodes": nodes, "duration_s": scenario.duration}
     try:
         summary.update(log_metrics(p.log_dir, scenario, p.info, T.graph_frame(p.spec.graph_id)))
+        summary["recorder_gaps"] = recorder_gaps(p.log_dir)
     except ValueError as exc:  # an unreadable log: say so, keep the rest of the summary
         summary["log_problem"] = str(exc)
+    summary["rejected"] = rejections(nodes)
+    summary["incomplete"] = incompleteness(summary, p.spec.lockstep)
     print_summary(summary)
     summary = _finite_or_none(summary)
     text = json.dumps(summary, indent=2)
     (p.log_dir / "summary.json").write_text(text)
     if args.summary_json:
         args.summary_json.write_text(text)
-    ran = bool(summary["plant"] and summary["plant"]["steps"] > 0) or not p.spec.lockstep
+    ran = bool(summary["plant"] and summary["plant"]["steps"] > 0)
     return 0 if ran and not watch.events else 1  # a node that died makes the run fail, even if the plant carried on
+
+
+def recorder_gaps(log_dir: Path) -> list[dict[str, float]]:
+    """Sim time missing from the log between consecutive files (a recorder died and was restarted) [s]."""
+    from ship_bridge.bag import LogError, mcap_files, scan_log
+
+    spans = []
+    for f in mcap_files(log_dir):
+        try:
+            info = scan_log(f)
+        except LogError:
+            continue
+        if info.start is not None:
+            spans.append((info.start, info.end))
+    return [{"from_s": a_end * 1e-9, "to_s": b_start * 1e-9} for (_, a_end), (b_start, _) in zip(spans, spans[1:])]
+
+
+def rejections(nodes: dict[str, Any]) -> dict[str, int]:
+    """Inputs each node refused, exactly (the plant's commands, the controllers' states and setpoints)."""
+    out = {}
+    for role, stats in nodes.items():
+        stats = stats or {}
+        n = stats.get("rejected_commands", stats.get("rejected"))
+        if n is not None:
+            out[role] = int(n)
+        if stats.get("oversized_not_recorded"):
+            out[f"{role} (oversized, not recorded)"] = int(stats["oversized_not_recorded"])
+    return out
+
+
+def incompleteness(summary: dict, lockstep: bool) -> Optional[str]:
+    """Why the run's figures do not cover what it was to run, or None."""
+    plant = summary.get("plant")
+    died = [f["role"] for f in summary.get("child_failures", []) if f["role"] == T.PLANT]
+    logged = summary.get("sim_time_logged_s")
+    duration = summary.get("duration_s")
+    if died or plant is None:
+        upto = f" at t={logged:.1f} s" if logged is not None else ""
+        of = f" of {duration:g} s" if duration else ""
+        return f"the plant died{upto}{of}: the figures cover only what was logged"
+    if lockstep and not summary.get("interrupted") and not plant.get("complete"):
+        return f"the run stopped at t={plant['sim_time_s']:.1f} s of {duration:g} s"
+    if summary.get("recorder_gaps"):
+        return "the recorder died and was restarted: " + ", ".join(f"{g['from_s']:.1f}-{g['to_s']:.1f} s" for g in summary["recorder_gaps"]) + " missing from the log"
+    return None
 
 
 def print_summary(summary: dict) -> None:
@@ -401,6 +566,10 @@ def print_summary(summary: dict) -> None:
               f"rejected commands {p['rejected_commands']}")
     if summary.get("interrupted"):
         print(f"stopped by {summary['interrupted']}")
+    if summary.get("incomplete"):
+        print(f"INCOMPLETE: {summary['incomplete']}")
+    if any(summary.get("rejected", {}).values()):
+        print("rejected inputs: " + ", ".join(f"{role} {n}" for role, n in summary["rejected"].items()))
     for f in summary.get("child_failures", []):
         print(f"{f['role']} died (exit code {f['exit_code']}) {f['wall_s']} s into the run{', restarted' if f['restarted'] else ''}")
     alarms = (p or {}).get("alarms_raised")

@@ -3,7 +3,9 @@
 Log times are sim time, read from the bytes without deserialising: a stamped message of this graph
 (its ``frame_id`` names the graph, its stamp a valid sim time) is logged at its own stamp; every
 other message (unstamped, another graph's, a stamp that is negative or ahead of the graph's time)
-at the graph's current sim time, the stamp of its latest ``/ship/state``. The log therefore
+at the graph's current sim time, the stamp of its latest ``/ship/state``. That time follows the
+states' timeline as the controllers do (:class:`ship_base.stamps.Timeline`): one forged stamp
+far ahead does not move it. The log therefore
 repeats exactly for the same seed, whatever the CPU did, and no message can make a log time
 negative or move it backwards.
 
@@ -18,20 +20,30 @@ logged as received, at the graph's time. SIGINT/SIGTERM finish the file and writ
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import struct
 import sys
+import time
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
-from ship_base.units import NS
+from ship_base.stamps import Timeline
+from ship_base.units import NS, same_angle
 from ship_bridge.bag import BagWriter
-from ship_msgs import rosenv
+from ship_msgs import convert, rosenv
 from ship_msgs.cdr import encode_clock
 from ship_msgs import topics as T
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
 HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray"}
 _TIME = struct.Struct("<iI")
+#: Messages held until the graph's first state gives the recorder its time (a restarted recorder's first moments).
+MAX_EARLY = 10_000
+#: Largest message the recorder writes [bytes]; larger ones (far beyond the contract) are counted in its stats.
+RECORD_MAX_BYTES = 1 << 20
+#: Largest lag of a stamped message of the graph behind the latest state [ns] (a late answer, not a stale stamp).
+MAX_LAG_NS = 60 * NS
 #: Largest lead of a stamped message of the graph over the latest state [ns] (a command answers a state).
 MAX_LEAD_NS = NS
 
@@ -65,9 +77,18 @@ class LogTimes:
         self.write = writer
         self.frame = T.graph_frame(graph_id).encode()
         self.clock_ns = 0
+        self.timeline = Timeline()  # the graph's time goes forward; a new timeline (a restarted plant) after 3 states
         self._stepped = False  # a state of the graph has been logged at clock_ns
         self._ahead: dict[int, bytes] = {}  # /clock messages ahead of the graph's time, by stamp
+        self._early: list = []  # messages before the graph's first state (a restarted recorder): logged once its time is known
         self.refused_times = 0  # messages logged at the graph's time instead of their own stamp
+
+    def _hold(self, handler, *args) -> bool:
+        """Before the first state of the graph the time is not known: keep the message for later (bounded)."""
+        if self._stepped or len(self._early) >= MAX_EARLY:
+            return False
+        self._early.append((handler, args))
+        return True
 
     def _own_stamp(self, cdr: bytes) -> int | None:
         sec, nanosec, frame = stamp_and_frame(cdr)
@@ -77,7 +98,7 @@ class LogTimes:
 
     def state(self, cdr: bytes) -> None:
         ns = self._own_stamp(cdr)
-        if ns is None or ns < self.clock_ns or (ns == self.clock_ns and self._stepped):
+        if ns is None or not self.timeline.check(ns).accepted:  # not the graph's, or an outlier (a forged stamp)
             self.refused_times += 1
             self.write(T.STATE.name, cdr, self.clock_ns)
             return
@@ -85,22 +106,36 @@ class LogTimes:
             self._foreign_clock(self._ahead.pop(stamp))
         self._ahead.pop(ns, None)  # the plant's /clock of this step, which came first
         self.clock_ns = ns
+        first = not self._stepped
         self._stepped = True
+        if first:  # what came before the graph's first state is logged at its time, before it (the officer's first order)
+            self._replay_early()
         self.write(T.STATE.name, cdr, ns)
         self.write(T.CLOCK.name, encode_clock(ns), ns)  # the plant's /clock of this step (see the module docstring)
 
+    def _replay_early(self) -> None:
+        early, self._early = self._early, []
+        for handler, args in early:
+            handler(*args)
+
     def stamped(self, topic: str, cdr: bytes) -> None:
+        if self._hold(self.stamped, topic, cdr):
+            return
         ns = self._own_stamp(cdr)
-        if ns is None or ns > self.clock_ns + MAX_LEAD_NS:
+        if ns is None or not self.clock_ns - MAX_LAG_NS <= ns <= self.clock_ns + MAX_LEAD_NS:
             self.refused_times += 1
             ns = self.clock_ns
         self.write(topic, cdr, ns)
 
     def unstamped(self, topic: str, cdr: bytes) -> None:
+        if self._hold(self.unstamped, topic, cdr):
+            return
         self.write(topic, cdr, self.clock_ns)
 
     def clock(self, cdr: bytes) -> None:
         """A /clock from the domain: the plant's is logged already (from its state); anything else is logged as received."""
+        if self._hold(self.clock, cdr):
+            return
         stamp = None
         if len(cdr) == 12 and cdr[1] == 1:
             sec, nanosec = _TIME.unpack_from(cdr, 4)
@@ -109,8 +144,7 @@ class LogTimes:
         if stamp is not None:
             if self._stepped and stamp == self.clock_ns:
                 return  # the plant's, after its state
-            ahead = stamp > self.clock_ns or (stamp == self.clock_ns and not self._stepped)
-            if ahead and stamp <= self.clock_ns + MAX_LEAD_NS and stamp not in self._ahead:
+            if self.clock_ns < stamp <= self.clock_ns + MAX_LEAD_NS and stamp not in self._ahead:
                 self._ahead[stamp] = bytes(cdr)  # the plant's before its state, or someone's: decided when the state comes
                 return
         self._foreign_clock(cdr)
@@ -120,9 +154,53 @@ class LogTimes:
         self.write(T.CLOCK.name, cdr, self.clock_ns)
 
     def flush(self) -> None:
-        """At the end: /clock messages still waiting for a state were not the plant's."""
+        """At the end: messages still waiting for the graph's time are logged at the last one known; /clock
+        messages still waiting for their state were not the plant's."""
+        self._stepped = True
+        self._replay_early()
         for stamp in sorted(self._ahead):
             self._foreign_clock(self._ahead.pop(stamp))
+
+
+class OrderRelay:
+    """The recorder's one duty besides recording: pass on an order that only it may have heard.
+
+    ``ros2 topic pub --once`` publishes as soon as one reader has matched, and a volatile message
+    never reaches a reader that matched later: often the recorder alone hears a one-shot order
+    (measured here: 20 of 21 orders reached the recorder, 5 of 20 the autopilot). The recorder
+    reads ``/autopilot/set_course`` too; a valid order that the autopilot has not announced within
+    ``wait`` wall seconds is published again, once, on the recorder's own long-matched writer. The
+    graph's own orders (the scenario's officer, the console's re-sends) are acknowledged at once and
+    never relayed, so a lockstep log stays the same from run to run. Times: wall seconds.
+    """
+
+    def __init__(self, wait: float = 0.3):
+        self.wait = wait
+        self.announced: Optional[float] = None  # the course the autopilot last announced [rad]
+        self.pending: Optional[tuple[float, float]] = None  # (course [rad], heard at)
+        self.relayed: Optional[float] = None
+        self.count = 0
+
+    def heard(self, now: float, course: float) -> None:
+        """A valid order [rad] on /bridge/course_setpoint (the user's, the graph's, or this relay's own)."""
+        if same_angle(course, self.announced) or same_angle(course, self.relayed):
+            return
+        self.pending = (course, now)
+
+    def announce(self, course: float) -> None:
+        """The autopilot announced the course it steers [rad]."""
+        self.announced = course
+        self.relayed = None
+        if self.pending is not None and same_angle(self.pending[0], course):
+            self.pending = None
+
+    def due(self, now: float) -> Optional[float]:
+        """The course to relay now [rad], or None."""
+        if self.pending is None or now - self.pending[1] < self.wait:
+            return None
+        course, self.pending, self.relayed = self.pending[0], None, self.pending[0]
+        self.count += 1
+        return course
 
 
 class RecorderNode:
@@ -134,16 +212,26 @@ class RecorderNode:
     topics : sequence of Topic
     times : LogTimes
         The log-time rules (writing to ``writer``).
+    stats_path : Path, optional
+        Where its stats go, every 2 s and at exit.
     context : rclpy.Context, optional
     """
 
-    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], times: LogTimes, context=None):
+    def __init__(self, writer: BagWriter, topics: Sequence[T.Topic], times: LogTimes, stats_path: Optional[Path] = None, context=None):
         from rclpy.node import Node
 
         self.writer = writer
         self.times = times
+        self.stats_path = stats_path
         self.node = Node(T.RECORDER, context=context)
         self.cpu = rosenv.CpuMeter()
+        self.oversized = 0
+        self.relay = OrderRelay()
+        self.pub_relay = rosenv.publisher(self.node, T.COURSE_SETPOINT)
+        self._relay_timer = self.node.create_timer(0.05, self._relay_due)
+        self._tick_timer = self.node.create_timer(0.25, writer.tick)  # unfinished chunks and metadata of a quiet log
+        if stats_path is not None:  # kept current, so a recorder killed by SIGKILL still tells what it did
+            self._stats_timer = self.node.create_timer(2.0, lambda: stats_path.write_text(json.dumps(self.stats(), indent=2)))
         for topic in topics:
             if topic is T.STATE:
                 handler = self.times.state
@@ -153,18 +241,51 @@ class RecorderNode:
                 handler = lambda cdr, t=topic.name: self.times.stamped(t, cdr)  # noqa: E731
             else:
                 handler = lambda cdr, t=topic.name: self.times.unstamped(t, cdr)  # noqa: E731
+            if topic is T.COURSE_SETPOINT:
+                handler = self._with_relay(handler)
+            elif topic is T.SET_COURSE:
+                handler = self._with_announcement(handler)
             self.node.create_subscription(topic.msg_class, topic.name, self._metered(handler), topic.qos.recorder(), raw=True)
 
     def _metered(self, handler):
         def on_message(cdr: bytes) -> None:
             self.cpu.tick()
+            if len(cdr) > RECORD_MAX_BYTES:
+                self.oversized += 1  # a log is evidence, not a disk-filling device: counted, not written
+                return
             handler(cdr)
 
         return on_message
 
+    def _with_relay(self, handler):
+        def on_setpoint(cdr: bytes) -> None:
+            handler(cdr)
+            try:
+                self.relay.heard(time.monotonic(), convert.course_from_degrees(convert.parse_float64(cdr)))
+            except convert.InvalidMessage:
+                pass
+
+        return on_setpoint
+
+    def _with_announcement(self, handler):
+        def on_set_course(cdr: bytes) -> None:
+            handler(cdr)
+            try:
+                self.relay.announce(convert.course_from_degrees(convert.parse_float64(cdr)))
+            except convert.InvalidMessage:
+                pass
+
+        return on_set_course
+
+    def _relay_due(self) -> None:
+        course = self.relay.due(time.monotonic())
+        if course is not None:
+            self.pub_relay.publish(convert.course_setpoint(math.degrees(course)))
+
     def stats(self) -> dict:
         """What the recorder wrote, for bringup's summary."""
-        return {"messages": self.writer.counts, "refused_times": self.times.refused_times, "cpu": self.cpu.summary()}
+        return {"messages": self.writer.counts, "refused_times": self.times.refused_times, "oversized_not_recorded": self.oversized,
+                "orders_relayed": self.relay.count, "cpu": self.cpu.summary()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -173,6 +294,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="log directory to create (must not exist)")
     parser.add_argument("--run", type=Path, help="run file (the graph's identity)")
     parser.add_argument("--chunk-kib", type=int, default=256, help="MCAP chunk size in KiB (default 256)")
+    parser.add_argument("--file-index", type=int, default=0, help="index of the .mcap file in the bag (a restarted recorder's is the next)")
     parser.add_argument("--stats", type=Path, help="write what the recorder wrote as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
@@ -182,10 +304,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ship_sim.scenario import load_run
 
         graph_id = load_run(args.run).graph_id
-    writer = BagWriter(args.out, T.TOPICS, chunk_size=args.chunk_kib * 1024)
+    writer = BagWriter(args.out, T.TOPICS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
     times = LogTimes(writer.write, graph_id)
     try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, times), ros_args, stats=args.stats)
+        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, times, args.stats), ros_args, stats=args.stats)
     finally:
         times.flush()
         writer.close()

@@ -17,6 +17,17 @@ from typing import Any, Callable
 DEFAULT_LOG_DIR = Path("logs")
 
 
+#: ROS domains whose DDS ports stay below Linux's ephemeral port range (32768-60999): 0-101. In a higher domain
+#: a participant's port can be taken by some other socket, and then it is not discovered (measured here: a
+#: second graph and a restarted node went unseen in domain 123).
+SAFE_DOMAINS = range(0, 102)
+
+
+def private_domain(salt: int) -> int:
+    """A ROS domain for a batch of runs of our own (tests, reproductions), among the safe ones and never 0."""
+    return 1 + salt % (SAFE_DOMAINS.stop - 1)
+
+
 def configure(environ: dict[str, str] | None = None) -> dict[str, str]:
     """Fill in the variables rclpy and ament need, without overriding what the user set.
 
@@ -140,3 +151,120 @@ def publisher(node, topic) -> Any:
 def subscribe(node, topic, callback: Callable, raw: bool = False, qos: Any = None) -> Any:
     """A subscription to contract ``topic`` with the nodes' QoS (volatile; latched topics transient-local)."""
     return node.create_subscription(topic.msg_class, topic.name, callback, qos or topic.qos.subscriber(), raw=raw)
+
+
+#: Why a node refuses ``use_sim_time: true`` (rclpy's time source would read /clock, which anyone can publish).
+SIM_TIME_REFUSED = "use_sim_time stays false: this node's time is the plant's stamps on /ship/state; it reads no /clock"
+
+
+def refuse_sim_time(parameters) -> str | None:
+    """The reason to refuse a parameter change that turns sim time on, or None."""
+    for p in parameters:
+        if p.name == "use_sim_time" and p.value:
+            return SIM_TIME_REFUSED
+    return None
+
+
+def parameter_guard(check: Callable | None = None) -> Callable:
+    """An ``add_on_set_parameters_callback`` callback: sim time refused, then ``check(parameters) -> reason or None``.
+
+    The reason is what ``ros2 param set`` prints after "Setting parameter failed:".
+    """
+    from rcl_interfaces.msg import SetParametersResult
+
+    def callback(parameters):
+        reason = refuse_sim_time(parameters) or (check(parameters) if check else None)
+        return SetParametersResult(successful=reason is None, reason=reason or "")
+
+    return callback
+
+
+class GraphWatch:
+    """Once a second (wall clock), the publishers on the graph's machine topics; outsiders and second copies alarmed.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    panel : ship_base.alarms.AlarmPanel
+        The node's alarms; ``foreign_publisher`` is raised with the intruders' names and cleared
+        when they are gone.
+    controllers : iterable of str
+        The run's controllers (who may publish commands).
+    period : float
+        Wall seconds between looks.
+    """
+
+    def __init__(self, node, panel, controllers, period: float = 1.0):
+        from rclpy.clock import Clock, ClockType
+
+        from ship_msgs.graph import Intruders, expected_publishers
+
+        self.node = node
+        self.panel = panel
+        self.intruders = Intruders(expected_publishers(controllers))
+        self.found: list = []
+        self._timer = node.create_timer(period, self.look, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def look(self) -> None:
+        from ship_base.alarms import AlarmName, Level
+
+        publishers = {t: [i.node_name for i in self.node.get_publishers_info_by_topic(t)] for t in self.intruders.expected}
+        self.found = self.intruders.check(publishers)
+        if self.found:
+            names = sorted({n for i in self.found for n in (*i.outsiders, *i.duplicates)})
+            self.panel.raise_(AlarmName.FOREIGN_PUBLISHER, "; ".join(i.describe() for i in self.found), Level.ERROR,
+                              nodes=",".join(names)[:200], topics=",".join(i.topic for i in self.found))
+        else:
+            self.panel.clear(AlarmName.FOREIGN_PUBLISHER, "only this graph's nodes publish its machine topics")
+
+
+SHM_DIR = Path("/dev/shm")
+
+
+def stale_shm_segments(names: set[str] | None = None, min_age_s: float = 0.0) -> set[str]:
+    """Fast DDS shared-memory segments (``/dev/shm/fastrtps_<id>``) that no living process maps.
+
+    A process killed by SIGKILL leaves its segments behind (measured: 5 of 8 ``kill -9`` runs).
+    ``names`` limits the search; ``min_age_s`` spares segments younger than that (one a starting
+    process has created but not mapped yet). The ports (``fastrtps_port*``), shared by every
+    process, are never stale.
+    """
+    import re
+    import time
+
+    try:
+        present = set(os.listdir(SHM_DIR)) if names is None else set(names)
+    except OSError:
+        return set()
+    segments = {n for n in present if re.fullmatch(r"fastrtps_[0-9a-f]{16}", n)}
+    if not segments:
+        return set()
+    mapped: set[str] = set()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/maps") as f:
+                mapped.update(line.rsplit("/dev/shm/", 1)[1].strip() for line in f if "/dev/shm/" in line)
+        except OSError:
+            continue
+    now = time.time()
+    out = set()
+    for n in segments - mapped:
+        try:
+            if now - (SHM_DIR / n).stat().st_mtime >= min_age_s:
+                out.add(n)
+        except OSError:
+            continue
+    return out
+
+
+def clean_stale_shm(names: set[str] | None = None, min_age_s: float = 10.0) -> list[str]:
+    """Remove :func:`stale_shm_segments` (and their ``_el`` lock files); returns what was removed."""
+    removed = []
+    for n in sorted(stale_shm_segments(names, min_age_s)):
+        for name in (n, f"{n}_el"):
+            try:
+                (SHM_DIR / name).unlink()
+                removed.append(name)
+            except OSError:
+                pass
+    return removed

@@ -18,6 +18,10 @@ from typing import Any
 #: Roles of the processes in the graph (the nodes bringup starts).
 PLANT, AUTOPILOT, STABILIZER, RECORDER = "plant", "autopilot", "stabilizer", "recorder"
 
+#: Depth of the reader queues on topics outsiders may write (commands, setpoints) and of the recorder's:
+#: a burst is counted and logged, not dropped.
+INBOUND_DEPTH = 10_000
+
 #: The infinite duration of rmw (deadline, lifespan, lease), as rosbag2 writes it.
 INFINITE = {"sec": 9223372036, "nsec": 854775807}
 
@@ -53,24 +57,31 @@ class Qos:
 
         return self._profile(DurabilityPolicy[self.durability.name])
 
-    def subscriber(self) -> Any:
+    def subscriber(self, depth: int | None = None) -> Any:
         """The profile a node subscribes with: volatile, so it never gets a replay of old messages.
 
         Latched topics (``set_course``) keep transient-local: their last value is the point.
+        ``depth``: a deeper queue where outsiders may write (:data:`INBOUND_DEPTH`).
         """
         from rclpy.qos import DurabilityPolicy
 
-        return self._profile(DurabilityPolicy.TRANSIENT_LOCAL if self.latched else DurabilityPolicy.VOLATILE)
+        profile = self._profile(DurabilityPolicy.TRANSIENT_LOCAL if self.latched else DurabilityPolicy.VOLATILE)
+        if depth is not None:
+            profile.depth = depth
+        return profile
 
     def recorder(self) -> Any:
-        """The recorder's profile: the offered durability (to get a writer's first messages) and a deep queue.
+        """The recorder's profile: volatile, which matches every publisher (a transient-local reader is deaf to
+        a volatile one, the ``ros2 topic pub`` default), with a deep queue so a burst is logged, not dropped.
 
-        Not "best available": rmw resolves that when the subscription is created, before any
-        publisher exists, and picks transient-local, which a volatile publisher (a user's
-        ``ros2 topic pub``) cannot serve.
+        The graph's own first messages are not lost to a volatile reader: the plant starts only once
+        the recorder reads its state and every controller its command, plus a settle time for
+        discovery on the reader's side.
         """
-        profile = self.to_rclpy()
-        profile.depth = 1000
+        from rclpy.qos import DurabilityPolicy
+
+        profile = self._profile(DurabilityPolicy.VOLATILE)
+        profile.depth = INBOUND_DEPTH
         return profile
 
     def to_rosbag2(self) -> dict[str, Any]:

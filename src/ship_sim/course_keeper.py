@@ -9,9 +9,19 @@ course in force again
   it would engage on its own heading, and
 - when the autopilot has announced another course for ``differ_period`` (it missed a setpoint).
 
-Until a course is ordered nothing is sent: the autopilot steers the heading it engaged on, and
-the console has nothing to hold against it. (Sending that heading back, as an earlier version
-did, undid a user's first order that had reached the autopilot and not yet the console.)
+Each reader of a one-shot order can miss it (a ``ros2 topic pub --once`` publishes as soon as
+one of them has matched), so the console and the autopilot each hold what they saw, and the
+newest wins:
+
+- an announcement of a course the console never saw ordered is an order the console missed:
+  it becomes the course in force (re-sending the older one, as an earlier version did, turned
+  the ship back to it);
+- an announcement of a course the console ordered before the latest order is an autopilot that
+  missed the latest one: the console sends it again after ``differ_period``;
+- the announcement of a restarted autopilot that engaged on its own heading (it was silent)
+  does not replace the course in force either.
+
+Until a course is ordered or announced nothing is sent.
 
 Times are integer sim nanoseconds; angles radians in [0, 2 pi).
 """
@@ -23,6 +33,15 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ship_base.units import NS, same_angle
+
+
+#: Orders the console remembers (to tell an autopilot that is behind from one that heard an order it missed).
+MAX_REMEMBERED = 100_000
+
+
+def _key(course: float) -> int:
+    """An ordered course [rad, 0..2 pi) as an exact key (nano-radians)."""
+    return round((course % (2 * math.pi)) * 1e9) % round(2 * math.pi * 1e9)
 
 
 @dataclass
@@ -37,7 +56,7 @@ class CourseKeeper:
         Sim ns without an autopilot command after which it counts as silent, and between re-sends
         while it is.
     course : float or None
-        Course in force [rad]: the last ordered one, None before any order.
+        Course in force [rad]: the newest ordered or announced one, None before either.
     acked : float or None
         The course the autopilot last announced [rad].
     """
@@ -48,15 +67,29 @@ class CourseKeeper:
     acked: Optional[float] = None
     _differs_since: Optional[int] = field(default=None, init=False, repr=False)
     _last_sent: Optional[int] = field(default=None, init=False, repr=False)
+    _ordered: dict = field(default_factory=dict, init=False, repr=False)  # orders seen, by their value in nano-radians
 
     def order(self, course: float) -> None:
         """A valid setpoint was ordered (seen on the bridge's topic, or sent by the scenario's officer) [rad]."""
         self.course = course % (2 * math.pi)
+        key = _key(self.course)
+        self._ordered.pop(key, None)
+        self._ordered[key] = None
+        if len(self._ordered) > MAX_REMEMBERED:  # a flood of distinct orders: forget the oldest
+            del self._ordered[next(iter(self._ordered))]
         self._differs_since = None  # the autopilot gets differ_period to take up the new order
 
-    def announce(self, course: float) -> None:
-        """The autopilot announced the course it steers [rad]."""
+    def announce(self, course: float, engaging: bool = False) -> None:
+        """The autopilot announced the course it steers [rad]; ``engaging``: after a silence (a restart).
+
+        A course the console never saw ordered becomes the course in force (see the module docstring).
+        """
         self.acked = course % (2 * math.pi)
+        if engaging or same_angle(self.acked, self.course):
+            return
+        if _key(self.acked) not in self._ordered:
+            self.course = self.acked
+            self._differs_since = None
 
     def resend(self, t_ns: int, autopilot_silent: bool) -> Optional[float]:
         """The course to send again at sim time ``t_ns`` [rad], or None; call once per step.

@@ -83,6 +83,11 @@ class PlantRun:
         Sim seconds a live command may be old.
     rejected_clear : float
         Sim seconds without a rejected command before that alarm clears.
+    silent_wall : float
+        Wall seconds without an autopilot command (besides the console's sim period) before the
+        autopilot counts as silent and the console re-sends the course to it.
+    max_catch_up : int
+        Live: most periods one late tick integrates to catch up with the wall clock.
     """
 
     lockstep: bool = True
@@ -99,6 +104,8 @@ class PlantRun:
     max_lead: float = 1.0
     max_age: float = 10.0
     rejected_clear: float = 10.0
+    silent_wall: float = 0.5
+    max_catch_up: int = 20
 
 
 # ---- decisions ---------------------------------------------------------------------------------
@@ -186,6 +193,7 @@ class PlantProtocol:
         self.k = 0
         self.contrib: dict[str, dict[str, float]] = {role: {} for role in run.controllers}
         self.last_command_ns = {role: 0 for role in run.controllers}
+        self._last_command_wall = {role: now for role in run.controllers}
         self.pending: set[str] = set()
         self.deadline = math.inf
         self.awaiting_ack: Optional[float] = None
@@ -269,18 +277,27 @@ class PlantProtocol:
         return out
 
     def live_tick(self, now: float) -> list[Decision]:
-        """The live timer fired: integrate one period (after the first tick) and publish the state."""
+        """The live timer fired: the periods due by the wall clock, each integrated and its state published.
+
+        Live time is anchored to the wall clock at the start (``rtf`` sim seconds per wall second):
+        a tick that comes late (the node was busy, say, with a flood of messages) integrates the
+        periods it missed, up to ``max_catch_up`` at once, each with the commands in force, so the
+        real-time factor holds over any second instead of sagging with every delay.
+        """
         out: list[Decision] = []
         if self.done:
             return out
-        if self._published:
-            if self.at_end():
-                return self._finish(now)
-            out.append(self._integrate())
-        self._published = True
-        for event in self._due_events():
-            out += self._order(event.course)
-        out += self._publish(now)
+        due = int((now - self.stats.wall_start) * self.run.rtf * NS // self.dt_ns) + 1  # states due since the start
+        published = self.k + 1 if self._published else 0
+        for _ in range(max(0, min(due - published, self.run.max_catch_up))):
+            if self._published:
+                if self.at_end():
+                    return out + self._finish(now)
+                out.append(self._integrate())
+            self._published = True
+            for event in self._due_events():
+                out += self._order(event.course)
+            out += self._publish(now)
         return out
 
     # ---- message events ------------------------------------------------------------------
@@ -304,6 +321,7 @@ class PlantProtocol:
             return out  # an answer to another step (late or early): not this step's command
         self.contrib[role] = contribution
         self.last_command_ns[role] = self.t_ns
+        self._last_command_wall[role] = now
         self.missed[role] = 0
         self.panel.clear(f"{AlarmName.COMMAND_TIMEOUT}/{role}", f"{role} commanding again")
         if role in self.lost and (current or not self.run.lockstep):
@@ -317,12 +335,15 @@ class PlantProtocol:
                 out += self._run_on(now)
         return out
 
-    def reject(self, source: str, reason: str, text: str) -> list[Decision]:
-        """A command refused (malformed in the node, or by a rule here): counted exactly and alarmed; nothing changes."""
+    def reject(self, source: str, reason: str, text: str, alarm: str = AlarmName.REJECTED_INPUT) -> list[Decision]:
+        """A command refused (malformed in the node, or by a rule here): counted exactly and alarmed; nothing changes.
+
+        ``alarm``: ``rejected_input``, or ``foreign_input`` for a command of another graph.
+        """
         self.stats.rejected += 1
         self.stats.rejected_by_reason[reason] = self.stats.rejected_by_reason.get(reason, 0) + 1
         self._last_rejected_ns = self.t_ns
-        self.panel.raise_(AlarmName.REJECTED_INPUT, f"rejected command from {source}: {text}", Level.WARN, count=self.stats.rejected)
+        self.panel.raise_(alarm, f"rejected command from {source}: {text}", Level.WARN, count=self.stats.rejected)
         return [Log(Level.WARN, f"rejected command from {source}: {text}; keeping the last good one")]
 
     def setpoint(self, course: float) -> None:
@@ -331,7 +352,7 @@ class PlantProtocol:
 
     def announced(self, now: float, course: float) -> list[Decision]:
         """The autopilot announced the course it steers [rad] (``/autopilot/set_course``)."""
-        self.console.announce(course)
+        self.console.announce(course, engaging=self._autopilot_silent(now))
         if self.awaiting_ack is not None and same_angle(self.console.acked, self.awaiting_ack):
             self.awaiting_ack = None
             return self._publish(now) + self._run_on(now)
@@ -365,7 +386,7 @@ class PlantProtocol:
 
     def _publish(self, now: float) -> list[Decision]:
         out: list[Decision] = [PublishState(self.t_ns)]
-        out += self._watch()
+        out += self._watch(now)
         if self.run.lockstep:
             self.pending = set(self.run.controllers) - self.lost
             self.deadline = now + self.run.answer_timeout
@@ -400,7 +421,7 @@ class PlantProtocol:
         self.stats.wall_end = now
         return [Log(Level.OK, f"run complete: {self.stats.steps} steps to t={self.t:.1f} s"), Finished(complete)]
 
-    def _watch(self) -> list[Decision]:
+    def _watch(self, now: float) -> list[Decision]:
         """On every state: the contributions' watchdog, the rejection alarm's clearing, the console."""
         out: list[Decision] = []
         for role, last in self.last_command_ns.items():
@@ -409,17 +430,26 @@ class PlantProtocol:
                 self.panel.raise_(f"{AlarmName.COMMAND_TIMEOUT}/{role}", f"no command from {role} for {self.run.command_hold:g} s: "
                                   "its actuators to neutral", Level.ERROR, controller=role)
         if self._last_rejected_ns is not None and self.t_ns - self._last_rejected_ns >= self.run.rejected_clear * NS:
-            self.panel.clear(AlarmName.REJECTED_INPUT, f"no rejected command for {self.run.rejected_clear:g} s "
-                                                       f"({self.stats.rejected} rejected in all)")
+            for alarm in (AlarmName.REJECTED_INPUT, AlarmName.FOREIGN_INPUT):
+                self.panel.clear(alarm, f"no rejected command for {self.run.rejected_clear:g} s ({self.stats.rejected} rejected in all)")
             self._last_rejected_ns = None
         # The console sends the course in force again to an autopilot that lost it; in lockstep not
         # while a new course awaits its acknowledgement.
         if T.AUTOPILOT in self.run.controllers and not (self.run.lockstep and self.awaiting_ack is not None):
-            silent = self.t_ns - self.last_command_ns[T.AUTOPILOT] > self.console.silent_period
-            course = self.console.resend(self.t_ns, silent)
+            course = self.console.resend(self.t_ns, self._autopilot_silent(now))
             if course is not None:
                 out.append(SendCourse(course, resend=True))
         return out
+
+    def _autopilot_silent(self, now: float) -> bool:
+        """No command from the autopilot for the console's silent period of sim time and ``silent_wall`` of wall time.
+
+        Both: at a high real-time factor a hiccup of a few milliseconds spans the sim period, and
+        re-sending the course then can cross a newer order on its way to the autopilot.
+        """
+        role = T.AUTOPILOT
+        return (role in self.last_command_ns and self.t_ns - self.last_command_ns[role] > self.console.silent_period
+                and now - self._last_command_wall[role] > self.run.silent_wall)
 
     def summary(self, now: float) -> dict:
         """Run statistics for bringup's summary (``now``: wall time, for a run stopped before its end)."""

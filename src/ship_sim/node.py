@@ -13,10 +13,10 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 
-from ship_base.alarms import Level, Throttle
+from ship_base.alarms import AlarmName, Level, Throttle
 from ship_base.config import ConfigError
 from ship_base.units import NS
 from ship_msgs import rosenv
@@ -27,6 +27,7 @@ from ship_sim.vessel import Vessel, VesselInfo, load_vessel, vessel_info
 
 HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle: once per sim second
 COMMAND_ABSURD = math.pi / 2  # any command beyond 90 deg is garbage, not a saturating order [rad]
+DOMAIN_LOOK = 1.5  # wall s the plant listens for another graph's states before it may start
 
 
 class PlantNode:
@@ -79,13 +80,24 @@ class PlantNode:
         self.pub_wave = pub(T.WAVE_ELEVATION) if hasattr(vessel, "wave_elevation") else None
         self.pub_setpoint = pub(T.COURSE_SETPOINT)
         self.pub_diag = pub(T.DIAGNOSTICS)
+        deep = lambda topic: topic.qos.subscriber(T.INBOUND_DEPTH)  # noqa: E731  (outsiders may write: count every message)
         for role, controller in T.CONTROLLERS.items():
-            rosenv.subscribe(self.node, controller.command, lambda data, r=role: self._on_command(r, data), raw=True)
+            rosenv.subscribe(self.node, controller.command, lambda data, r=role: self._on_command(r, data), raw=True,
+                             qos=deep(controller.command))
         rosenv.subscribe(self.node, T.SET_COURSE, self._on_set_course)
-        rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True)
+        rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=deep(T.COURSE_SETPOINT))
+        self.watch = rosenv.GraphWatch(self.node, self.protocol.panel, run.controllers)
+        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
+        # Before the run starts, any state on /ship/state is another graph's: this domain is taken (bringup's own
+        # probe may have looked too early, while the other graph was busy); the plant then refuses to start.
+        self.refused: Optional[str] = None
+        self._other_states = 0
+        self._created = time.monotonic()
+        self._domain_watch = rosenv.subscribe(self.node, T.STATE, self._on_other_state, raw=True, qos=T.STATE.qos.recorder())
         self._timer = self.node.create_timer(0.02, self._poll)  # wall clock: connection wait + deadlines
         self._live_timer = None
         self.cpu = rosenv.CpuMeter()
+        self.setpoints_sent = 0  # the officer's orders and the console's re-sends
 
     # ---- carrying out the protocol's decisions --------------------------------------------
     def _do(self, decisions) -> None:
@@ -97,6 +109,7 @@ class PlantNode:
                 self._publish_state(d.t_ns)
             elif isinstance(d, SendCourse):
                 self.pub_setpoint.publish(self.conv.course_setpoint(math.degrees(d.course)))
+                self.setpoints_sent += 1
             elif isinstance(d, Log):
                 self._log(d.level, d.text)
             elif isinstance(d, StartLive):
@@ -140,9 +153,25 @@ class PlantNode:
         listening = {info.node_name for info in self.node.get_subscriptions_info_by_topic(T.STATE.name)}
         return self.readers <= listening
 
+    def _on_other_state(self, data: bytes) -> None:
+        if not self.protocol.started:
+            self._other_states += 1
+
     def _poll(self) -> None:
-        connected = self.protocol.started or self._connected()
-        self._do(self.protocol.poll(time.monotonic(), connected))
+        if self._domain_watch is not None and not self.protocol.started and self._other_states:
+            names = sorted({i.node_name for i in self.node.get_publishers_info_by_topic(T.STATE.name)} - {T.PLANT, "_NODE_NAME_UNKNOWN_"})
+            self.refused = (f"this ROS domain already holds a running ship-bridge graph ({self._other_states} states of another "
+                            f"plant{' from ' + ', '.join(names) if names else ''}): not starting")
+            self.log.error(self.refused)
+            self.done = True
+            return
+        now = time.monotonic()
+        looking = now - self._created < DOMAIN_LOOK  # a busy graph elsewhere on the domain is discovered late
+        connected = self.protocol.started or (self._connected() and not looking)
+        self._do(self.protocol.poll(now, connected))
+        if self.protocol.started and self._domain_watch is not None:
+            self.node.destroy_subscription(self._domain_watch)
+            self._domain_watch = None
 
     def _live_tick(self) -> None:
         self._do(self.protocol.live_tick(time.monotonic()))
@@ -154,7 +183,8 @@ class PlantNode:
             self._do(self.protocol.reject(role, "malformed", str(exc)))
             return
         if frame != self.frame:
-            self._do(self.protocol.reject(role, "foreign", f"frame_id {self.conv.short(frame)} is not this graph's ({self.frame})"))
+            self._do(self.protocol.reject(role, "foreign", f"frame_id {self.conv.short(frame)} is not this graph's ({self.frame})",
+                                          alarm=AlarmName.FOREIGN_INPUT))
             return
         self._do(self.protocol.command(time.monotonic(), role, ns, command))
 
@@ -172,7 +202,8 @@ class PlantNode:
 
     def stats(self) -> dict:
         """Run statistics for bringup's summary (and the CPU the plant spent per step)."""
-        return {"vessel": self.vessel.name, **self.protocol.summary(time.monotonic()), "cpu": self.cpu.summary()}
+        return {"vessel": self.vessel.name, **self.protocol.summary(time.monotonic()), "setpoints_sent": self.setpoints_sent,
+                "cpu": self.cpu.summary()}
 
 
 def plant_run(spec: RunSpec) -> PlantRun:
@@ -204,7 +235,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"plant: {exc}", file=sys.stderr)
         return 2
 
-    rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers)), ros_args, done_attr="done", stats=args.stats)
+    plant = rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers)), ros_args, done_attr="done",
+                            stats=args.stats)
+    if plant is not None and plant.refused:
+        print(f"plant: {plant.refused}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -101,7 +101,9 @@ def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name
     scenario = dict(base, controllers=controllers, name=name)
     if not turn:
         scenario["setpoints"] = [s for s in base["setpoints"] if s["course_deg"] == base["setpoints"][0]["course_deg"]]
-    return run_scenario(scenario, log_dir=workdir / "logs", domain_id=150 + os.getpid() % 50).check().summary
+    from ship_msgs.rosenv import private_domain
+
+    return run_scenario(scenario, log_dir=workdir / "logs", domain_id=private_domain(os.getpid() + 50)).check().summary
 
 
 def run_seed(base: dict, seed: int, workdir: Path) -> dict:

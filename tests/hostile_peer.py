@@ -1,0 +1,215 @@
+"""An outside process on the graph's ROS domain, doing what a careless or hostile user on the host would.
+
+Run as ``python tests/hostile_peer.py MODE [args]``; plain rclpy, no project code (an outsider has
+none), default QoS as ``ros2 topic pub`` uses (reliable, volatile, depth 10). Prints one JSON line
+with what it sent, so the test can check that every message is in the log and every refusal was
+counted. Modes:
+
+order COURSE          what ``ros2 topic pub --once /bridge/course_setpoint ...`` does with its default
+                      wait: wait for one matching subscriber, publish once, linger 0.1 s, leave
+fuzz N RATE           N setpoints at RATE per second: NaN, inf, absurd and valid courses, the last valid 10.0
+commands N RATE       N malformed commands (NaN, absurd, unknown or duplicate actuators, bad lengths,
+                      oversized, another graph's frame), spread over both command topics
+clock                 a transient-local /clock of sec -1, then 100 bad clocks
+bias SECONDS          {name: [rudder], position: [0.6]} on /stabilizer/command at 10 Hz, current stamps,
+                      half with the graph's own frame_id copied from /ship/state
+states                states of another graph, and one with this graph's frame_id and a stamp 500 s ahead
+flood N VALUE         N copies of one setpoint as fast as they go (a history of N: the burst is kept whole)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import random
+import sys
+import time
+
+import rclpy
+from rosgraph_msgs.msg import Clock
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+DEFAULT = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+
+
+def wait_matched(node, pub, n: int = 1, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while pub.get_subscription_count() < n and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.02)
+
+
+def latest_state(node, timeout: float = 10.0) -> JointState:
+    got: list[JointState] = []
+    sub = node.create_subscription(JointState, "/ship/state", got.append, DEFAULT)
+    end = time.monotonic() + timeout
+    while not got and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.02)
+    node.destroy_subscription(sub)
+    if not got:
+        raise SystemExit("no /ship/state on the domain")
+    return got[-1]
+
+
+def paced(items, rate: float):
+    t = time.monotonic()
+    for item in items:
+        yield item
+        t += 1.0 / rate
+        time.sleep(max(0.0, t - time.monotonic()))
+
+
+def order(node, course: float) -> dict:
+    pub = node.create_publisher(Float64, "/bridge/course_setpoint", DEFAULT)
+    wait_matched(node, pub, 1)
+    pub.publish(Float64(data=course))
+    time.sleep(0.1)  # ros2 topic pub's --keep-alive default
+    return {"setpoints": 1}
+
+
+def fuzz(node, n: int, rate: float) -> dict:
+    pub = node.create_publisher(Float64, "/bridge/course_setpoint", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    wait_matched(node, pub, 3)
+    rng = random.Random(1)
+    bad = [math.nan, math.inf, -math.inf, 1e308, -5e6, 2e6]
+    values = [rng.choice(bad) if rng.random() < 0.7 else rng.uniform(5.0, 15.0) + 360.0 * rng.randint(-2, 2) for _ in range(n - 1)] + [10.0]
+    invalid = sum(1 for v in values if not math.isfinite(v) or abs(v) > 1e6)
+    print("START", flush=True)
+    for v in paced(values, rate):
+        pub.publish(Float64(data=v))
+    time.sleep(1.0)
+    return {"setpoints": n, "invalid": invalid}
+
+
+def commands(node, n: int, rate: float, frame: str) -> dict:
+    topics = ("/autopilot/rudder_command", "/stabilizer/command")
+    pubs = {t: node.create_publisher(JointState, t, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)) for t in topics}
+    for p in pubs.values():
+        wait_matched(node, p, 2)  # the plant and the recorder
+
+    def js(names, position, frame_id=""):
+        m = JointState(name=names, position=position)
+        m.header.frame_id = frame_id
+        return m
+
+    kinds = [
+        lambda: js(["rudder"], [math.nan], frame),
+        lambda: js(["rudder"], [1e9], frame),
+        lambda: js(["thruster"], [0.1], frame),
+        lambda: js(["rudder", "rudder"], [0.1, 0.2], frame),
+        lambda: js(["rudder"], [0.1, 0.2], frame),
+        lambda: js([f"j{i}" for i in range(100)], [0.0] * 100, frame),  # oversized: beyond the contract's 16 joints
+        lambda: js(["rudder"], [0.1], "gother/base_link_frd"),  # another graph's
+        lambda: js(["rudder"], [0.1]),  # no identity at all
+        lambda: js([], [], frame),  # names no actuator
+    ]
+    per_topic = {t: 0 for t in topics}
+    print("START", flush=True)
+    for k in paced(range(n), rate):
+        topic = topics[k % 2]
+        pubs[topic].publish(kinds[k % len(kinds)]())
+        per_topic[topic] += 1
+    time.sleep(1.0)
+    return {"commands": per_topic}
+
+
+def clock(node) -> dict:
+    latched = node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                                               durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    wait_matched(node, latched, 1)
+    msg = Clock()
+    msg.clock.sec = -1
+    latched.publish(msg)
+    pub = node.create_publisher(Clock, "/clock", DEFAULT)
+    wait_matched(node, pub, 1)
+    rng = random.Random(2)
+    for _ in range(100):
+        msg = Clock()
+        msg.clock.sec = rng.choice([-5, -2_000_000_000, 2_000_000_000, 0, 7])
+        msg.clock.nanosec = rng.choice([0, 999_999_999])
+        pub.publish(msg)
+        time.sleep(0.002)
+    time.sleep(1.0)
+    return {"clocks": 101}
+
+
+def bias(node, seconds: float) -> dict:
+    frame = latest_state(node).header.frame_id
+    pub = node.create_publisher(JointState, "/stabilizer/command", DEFAULT)
+    wait_matched(node, pub, 2)
+    states: list[JointState] = []
+    node.create_subscription(JointState, "/ship/state", states.append, DEFAULT)
+    sent = 0
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.1)
+        if states:
+            m = JointState(name=["rudder"], position=[0.6])
+            m.header.stamp = states[-1].header.stamp
+            m.header.frame_id = frame if sent % 2 else ""
+            pub.publish(m)
+            sent += 1
+    time.sleep(0.5)
+    return {"commands": sent}
+
+
+def states(node) -> dict:
+    own = latest_state(node)
+    pub = node.create_publisher(JointState, "/ship/state", DEFAULT)
+    wait_matched(node, pub, 3)  # the autopilot, the recorder and the test's watcher
+    time.sleep(0.5)  # and their side of the discovery: these are volatile one-off messages
+    for k in range(20):
+        m = JointState(name=["yaw", "rudder"], position=[1.0, 0.0], velocity=[0.0, 0.0])
+        m.header.frame_id = "gintruder/base_link_frd"
+        m.header.stamp.sec = k
+        pub.publish(m)
+        time.sleep(0.01)
+    forged = JointState(name=["yaw", "rudder"], position=[2.0, 0.0], velocity=[0.0, 0.0])
+    forged.header.frame_id = own.header.frame_id
+    forged.header.stamp.sec = own.header.stamp.sec + 500
+    pub.publish(forged)
+    time.sleep(2.5)  # long enough for the graph's introspection (once a second) to see this publisher
+    return {"foreign_states": 20, "forged_states": 1}
+
+
+def flood(node, n: int, value: float) -> dict:
+    # a burst kept whole on the sender's side (its history holds it until every reader has it)
+    pub = node.create_publisher(Float64, "/bridge/course_setpoint", QoSProfile(depth=n, reliability=ReliabilityPolicy.RELIABLE))
+    wait_matched(node, pub, 3)
+    t0 = time.monotonic()
+    for _ in range(n):
+        pub.publish(Float64(data=value))
+    wall = time.monotonic() - t0
+    time.sleep(1.5)
+    return {"setpoints": n, "wall_s": wall}
+
+
+def main() -> None:
+    mode, args = sys.argv[1], sys.argv[2:]
+    rclpy.init()
+    node = rclpy.create_node(f"vandal_{mode}")
+    try:
+        if mode == "order":
+            out = order(node, float(args[0]))
+        elif mode == "fuzz":
+            out = fuzz(node, int(args[0]), float(args[1]))
+        elif mode == "commands":
+            out = commands(node, int(args[0]), float(args[1]), latest_state(node).header.frame_id)
+        elif mode == "clock":
+            out = clock(node)
+        elif mode == "bias":
+            out = bias(node, float(args[0]))
+        elif mode == "states":
+            out = states(node)
+        elif mode == "flood":
+            out = flood(node, int(args[0]), float(args[1]))
+        else:
+            raise SystemExit(f"unknown mode {mode}")
+        print(json.dumps(out), flush=True)
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

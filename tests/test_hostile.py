@@ -1,0 +1,301 @@
+"""A hostile or careless host: every class of attack from issue 12 run by outside processes against one live graph.
+
+One live ore-carrier graph (``--restart``, 10x real time) takes, in order: a user's one-shot order,
+a fuzz of 10,000 setpoints and 20,000 malformed commands, bad ``/clock`` messages, a rudder bias
+on the stabilizer's topic, states of another graph and a forged one, a flood of 10,000 setpoints,
+a second bringup on the same domain, the recorder killed, the autopilot killed. The outside
+processes are plain rclpy (``tests/hostile_peer.py``). Each test below asserts one class from the
+MCAP log, the summary and ``/diagnostics`` of that one run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ship_bridge.bag import read_messages, read_raw, scan_log
+from ship_bridge.run import LiveGraph
+from ship_msgs import convert as C
+from ship_msgs import topics as T
+
+pytestmark = pytest.mark.graph
+
+PEER = [sys.executable, str(Path(__file__).with_name("hostile_peer.py"))]
+RTF = 10.0
+FUZZ_SETPOINTS, FUZZ_COMMANDS, FLOOD = 10_000, 20_000, 10_000
+
+
+def peer(*args: str, timeout: float = 120.0) -> dict:
+    proc = subprocess.run([*PEER, *map(str, args)], capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+class Watcher:
+    """The test's own reader of the graph: states with the wall time they came, /autopilot/set_course."""
+
+    def __init__(self, ros_context):
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        self.node = Node("watcher", context=ros_context)
+        self.states: list[tuple[float, int, float]] = []  # (wall s, stamp ns, heading rad)
+        self.courses: list[float] = []
+        self.node.create_subscription(JointState, T.STATE.name, self._on_state, 100)
+        self.node.create_subscription(Float64, T.SET_COURSE.name, lambda m: self.courses.append(m.data), T.SET_COURSE.qos.subscriber())
+        self.commands: list[float] = []  # wall times of the graph's rudder commands
+        self.node.create_subscription(JointState, T.RUDDER_COMMAND.name, self._on_command, 100)
+        self.ex = SingleThreadedExecutor(context=ros_context)
+        self.ex.add_node(self.node)
+
+    def _on_state(self, m) -> None:
+        if m.header.frame_id.startswith("gintruder") or not m.name or m.name[0] != "yaw":
+            return
+        self.states.append((time.monotonic(), C.stamp_ns(m.header.stamp), m.position[0]))
+
+    def _on_command(self, m) -> None:
+        if m.header.frame_id.endswith("/base_link_frd") and list(m.name) == ["rudder"] and len(m.position) == 1:
+            self.commands.append(time.monotonic())
+
+    def spin(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.02)
+
+    def until(self, cond, timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while not cond() and time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.02)
+        assert cond(), f"timed out waiting for {what}"
+
+    def heading_deg(self) -> float:
+        return math.degrees(self.states[-1][2]) % 360
+
+    def close(self) -> None:
+        self.ex.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    """The whole hostile session on one graph; returns what each attack sent and what the graph did."""
+    import rclpy
+
+    tmp = tmp_path_factory.mktemp("hostile")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, restart=True).start()
+    watcher = Watcher(context)
+    out: dict = {"tmp": tmp}
+    try:
+        watcher.until(lambda: len(watcher.states) > 20, 60, "the graph's first states")
+        # a user's order, the way ros2 topic pub --once does it with its default wait
+        out["order"] = peer("order", 10.0)
+        watcher.until(lambda: watcher.courses and watcher.courses[-1] == pytest.approx(10.0), 10, "the order to be taken")
+        # fuzz, setpoints and commands at once, while the watcher measures the real-time factor
+        fuzzers = [subprocess.Popen([*PEER, "fuzz", str(FUZZ_SETPOINTS), "1000"], stdout=subprocess.PIPE, text=True),
+                   subprocess.Popen([*PEER, "commands", str(FUZZ_COMMANDS), "2000"], stdout=subprocess.PIPE, text=True)]
+        for f in fuzzers:  # each says START once it is connected and publishing (their start-up is not the attack)
+            while f.stdout.readline().strip() != "START":
+                watcher.spin(0.05)
+        first = len(watcher.states)
+        while any(f.poll() is None for f in fuzzers):
+            watcher.spin(0.1)
+        out["fuzz_states"] = watcher.states[first:]
+        out["fuzz"], out["commands"] = (json.loads(f.stdout.read().strip().splitlines()[-1]) for f in fuzzers)
+        settled = lambda: abs((watcher.heading_deg() - 10.0 + 180) % 360 - 180) < 1.0 and watcher.courses[-1] == pytest.approx(10.0)  # noqa: E731
+        watcher.until(settled, 30, f"the last good course (010) to be steered (heading {watcher.heading_deg():.1f}, "
+                                   f"last announced {watcher.courses[-3:]})")
+        out["clock"] = peer("clock")
+        out["bias"] = peer("bias", 3.0)
+        out["heading_after_bias"] = watcher.heading_deg()
+        out["states"] = peer("states")
+        pids = graph.children()
+        rss = lambda: {r: int(next(x.split()[1] for x in open(f"/proc/{p}/status") if x.startswith("VmRSS"))) for r, p in pids.items()}  # noqa: E731
+        before = rss()
+        out["flood"] = peer("flood", FLOOD, 10.0)
+        out["rss_growth_kib"] = {r: v - before[r] for r, v in rss().items()}
+        watcher.spin(1.0)
+        # a second graph on the same domain is refused
+        second = subprocess.Popen([sys.executable, "-m", "ship_bridge.bringup", "--log-dir", str(tmp / "second")], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        try:
+            _, err = second.communicate(timeout=30)
+        except subprocess.TimeoutExpired:  # it started a second graph: stop it, and let the test say so
+            second.send_signal(signal.SIGINT)
+            _, err = second.communicate(timeout=30)
+        out["second"] = (second.returncode, err)
+        # the autopilot killed (restarted: the console's re-sends bring it the course), then the recorder (its
+        # chunks are written every second: nothing of the attacks is lost; the gap holds only the graph's own traffic)
+        os.kill(graph.children()["autopilot"], signal.SIGKILL)
+        killed = time.monotonic()
+        back = lambda: abs((watcher.heading_deg() - 10.0 + 180) % 360 - 180) < 1.0  # noqa: E731
+        watcher.until(lambda: watcher.commands and watcher.commands[-1] > killed + 1.0, 40, "the restarted autopilot's commands")
+        watcher.until(back, 40, "the ship back on 010 under the restarted autopilot")
+        watcher.spin(1.5)
+        os.kill(graph.children()["recorder"], signal.SIGKILL)
+        watcher.spin(3.0)
+        out["heading_at_end"] = watcher.heading_deg()
+        out["children"] = graph.children()
+        out["result"] = graph.stop(timeout=60)
+    finally:
+        if graph.proc.poll() is None:
+            graph.proc.kill()
+        watcher.close()
+        rclpy.try_shutdown(context=context)
+    return out
+
+
+def _log(session) -> Path:
+    return Path(session["result"].summary["log"])
+
+
+def _alarms(session) -> dict[str, list[int]]:
+    out: dict[str, list[int]] = {}
+    for _, _, m in read_messages(_log(session), [T.DIAGNOSTICS.name]):
+        for name, level, _ in C.read_diagnostics(m):
+            out.setdefault(name, []).append(level)
+    return out
+
+
+def test_no_message_killed_a_node_and_the_run_ended_cleanly(session):
+    r = session["result"]
+    deaths = [(f["role"], f["exit_code"]) for f in r.summary["child_failures"]]
+    assert deaths == [("autopilot", -9), ("recorder", -9)], deaths  # the two the test killed, nothing else
+    assert all(f["restarted"] for f in r.summary["child_failures"])
+    assert r.returncode == 1 and "stopped by SIGINT" in r.stdout  # deaths make the run fail, as the README says
+    assert "Traceback" not in r.stderr, r.stderr[-3000:]
+    assert set(session["children"]) == {"plant", "autopilot", "recorder"}
+    for pid in session["children"].values():  # Ctrl-C left no process behind
+        assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+
+
+def test_the_fuzz_kept_the_graph_at_80_percent_of_its_real_time_factor(session):
+    states = session["fuzz_states"]
+    wall = np.array([w for w, _, _ in states])
+    sim = np.array([s for _, s, _ in states]) * 1e-9
+    assert wall[-1] - wall[0] > 8.0  # the fuzz lasted (10,000 setpoints at 1 kHz, 20,000 commands at 2 kHz)
+    # every whole second of wall time during the fuzz: sim time advanced by at least 80 % of RTF
+    edges = np.arange(wall[0], wall[-1] - 1.0, 1.0)
+    rates = [np.interp(t + 1.0, wall, sim) - np.interp(t, wall, sim) for t in edges]
+    assert min(rates) >= 0.8 * RTF, rates
+
+
+def _messages(session, name: str) -> list[tuple[int, str]]:
+    """``(level, message)`` of every status ``name`` in the log's /diagnostics."""
+    return [(level, text) for _, _, m in read_messages(_log(session), [T.DIAGNOSTICS.name])
+            for n, level, text in C.read_diagnostics(m) if n == name]
+
+
+def test_every_rejection_is_counted_exactly(session):
+    s = session["result"].summary
+    plant = s["nodes"]["plant"]
+    bias = session["bias"]["commands"]
+    assert plant["rejected_commands"] == FUZZ_COMMANDS + bias  # every one (the forged state was not answered)
+    by_reason = plant["rejected_by_reason"]
+    assert by_reason["role"] == bias // 2  # the rudder bias with the graph's own frame: no stabilizer in this run
+    assert by_reason["foreign"] == bias - bias // 2 + 2 * (FUZZ_COMMANDS // 9)  # another graph's frame, or none
+    assert by_reason["malformed"] == FUZZ_COMMANDS - 2 * (FUZZ_COMMANDS // 9)
+    assert s["rejected"]["plant"] == plant["rejected_commands"]
+    # the autopilot (killed later, so from its alarm): each invalid setpoint and the forged state 500 s ahead
+    cleared = [text for level, text in _messages(session, "autopilot/rejected_input") if level == 0]
+    assert cleared and cleared[-1].endswith(f"({session['fuzz']['invalid'] + session['states']['forged_states']} rejected in all)"), cleared
+
+
+def _is_the_autopilots(data: bytes, frame: str) -> bool:
+    """A well-formed command with the graph's frame: the autopilot's (the fuzz sends none such)."""
+    try:
+        _, f, command = C.parse_command(data, ("rudder",), {"rudder": math.pi / 2})
+    except C.InvalidMessage:
+        return False
+    return f == frame
+
+
+def test_every_injected_message_is_in_the_log(session):
+    s = session["result"].summary
+    log = _log(session)
+    info = scan_log(log)
+    assert len(info.files) == 2  # the recorder was killed and restarted into the next file
+    gap = s["recorder_gaps"]
+    assert len(gap) == 1 and gap[0]["to_s"] > gap[0]["from_s"]
+    # everything was sent while the first recorder lived (it was killed after every attack): its file holds it all
+    first = info.files[0]
+    frame = T.graph_frame(s["graph_id"])
+    sent = session["commands"]["commands"]
+    bias = session["bias"]["commands"]
+    rudder = [m.data for m in read_raw(first, [T.RUDDER_COMMAND.name])]
+    assert sum(not _is_the_autopilots(d, frame) for d in rudder) == sent[T.RUDDER_COMMAND.name]
+    stabilizer = sum(1 for _ in read_raw(first, [T.STABILIZER_COMMAND.name]))  # no stabilizer in this run: all injected
+    assert stabilizer == sent[T.STABILIZER_COMMAND.name] + bias
+    setpoints = sum(1 for _ in read_raw(first, [T.COURSE_SETPOINT.name]))
+    console = s["nodes"]["plant"]["setpoints_sent"]  # the plant's own (the course re-sent to the restarted autopilot)
+    relayed = s["nodes"]["recorder"]["orders_relayed"]  # the first recorder's, from the stats it kept current until killed
+    # the one-shot order may have reached the autopilot alone (it publishes as soon as one reader has matched):
+    # then /autopilot/set_course, not /bridge/course_setpoint, holds it; every other setpoint was sent to all readers
+    assert setpoints - (FUZZ_SETPOINTS + FLOOD + console + relayed) in (0, session["order"]["setpoints"])
+    clocks = sum(1 for _ in read_raw(first, [T.CLOCK.name]))
+    own_states = sum(1 for m in read_raw(first, [T.STATE.name]) if C.parse_joint_state(m.data)[1] == frame)
+    forged = session["states"]["forged_states"]  # has the graph's frame, logged as received
+    assert clocks - (own_states - forged) == session["clock"]["clocks"]  # the plant's /clock per state, and every bad one
+
+
+def test_the_last_good_course_is_steered(session):
+    assert session["heading_at_end"] == pytest.approx(10.0, abs=1.0)
+    courses = [m.data for _, _, m in read_messages(_log(session), [T.SET_COURSE.name])]
+    assert courses[-1] == pytest.approx(10.0)
+
+
+def test_a_rudder_bias_from_outside_changes_nothing(session):
+    assert abs(session["heading_after_bias"] - 10.0) < 1.0
+    assert "plant/rejected_input" in _alarms(session)
+
+
+def test_states_of_another_graph_and_foreign_publishers_are_alarmed(session):
+    alarms = _alarms(session)
+    assert any(level == 2 for level in alarms.get("autopilot/foreign_input", []))
+    assert any(level == 2 for level in alarms.get("autopilot/foreign_publisher", []))
+    assert any(level == 2 for level in alarms.get("plant/foreign_publisher", []))  # vandals on the command topics
+    assert not any(level for level in alarms.get("autopilot/gyro_timeout", []))  # no false gyro timeout under the floods
+
+
+def test_a_setpoint_flood_grows_no_memory(session):
+    assert max(session["rss_growth_kib"].values()) < 5_000, session["rss_growth_kib"]
+
+
+def test_a_second_graph_on_the_same_domain_is_refused(session):
+    """Bringup's probe refuses at once (one line, a domain to use instead); if the busy graph answered it too late,
+    the second plant sees the first's states before its own start and refuses."""
+    code, err = session["second"]
+    lines = [line for line in err.strip().splitlines() if "already holds a running ship-bridge graph" in line]
+    assert code == 2 and lines and "Traceback" not in err, err
+    assert "ROS_DOMAIN_ID=" in lines[0] or "plant:" in lines[0]
+    assert not any((session["tmp"] / "second").glob("*/*.mcap"))  # nothing left of the refused run
+
+
+def test_a_killed_recorder_leaves_a_log_every_reader_opens(session):
+    from rosbags.highlevel import AnyReader
+
+    from ship_bridge.bag import check_metadata
+
+    log = _log(session)
+    check_metadata(log)
+    with AnyReader([log]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts[T.STATE.name] > 1000 and counts[T.COURSE_SETPOINT.name] > FUZZ_SETPOINTS
+    assert "INCOMPLETE: the recorder died and was restarted" in session["result"].stdout
+
+
+def test_a_killed_autopilot_is_restarted_and_its_silence_alarmed(session):
+    alarms = _alarms(session)
+    assert 2 in alarms.get("plant/command_timeout/autopilot", []) and alarms["plant/command_timeout/autopilot"][-1] == 0
