@@ -138,5 +138,5 @@ def autopilot_command(
     error = wrap_to_pi(float(heading) - reference.heading)
     command = min(max(-gains.kp * error - gains.kd * (heading_rate - reference.rate), -rudder_limit), rudder_limit)
     target = reference.heading + float(wrap_to_pi(setpoint - reference.heading))  # the short way round
-    psi_d, rate = reference_step(turn_rate, reference.heading, target, dt)
+    psi_d, rate = reference_step(turn_rate, reference.heading, target, dt, reference.rate)
     return float(command), CourseReference(float(psi_d), float(rate))

@@ -1,6 +1,6 @@
 """Autopilot and stabilizer together, through the real node graph (issue 5's "working with the autopilot").
 
-Four lockstep runs of one sea (same seed), each a full bringup with its own processes and log:
+Five lockstep runs of one sea (same seed), each a full bringup with its own processes and log:
 
 ====  ===========================  =====================
 case  controllers                  course
@@ -9,18 +9,23 @@ A     autopilot                    held at 000
 B     autopilot + stabilizer       held at 000
 C     autopilot                    000 -> 030 at t0
 D     autopilot + stabilizer       000 -> 030 at t0
+E     autopilot + stabilizer       as D, the course reference without its acceleration limit
 ====  ===========================  =====================
 
 Roll RMS reduction of the stabilizer alone (course held) is ``1 - rms_B / rms_A``; during the course
 change it is ``1 - rms_D / rms_C``, both over the whole run and over the turn window
-``[t0, t0 + 150 s]`` (the same window in all four runs). The course change of D is checked against
-paper 1's constraints.
+``[t0, t0 + 150 s]`` (the same window in all runs). The course change of D is checked against
+paper 1's constraints. Absolute roll RMS is reported beside the reductions (course held and
+turning, whole run and turn window): a reduction is relative to the same turn without the
+stabilizer, and a smoother turn can lower both rolls yet the ratio less. Case E is the turn as it
+was steered before the cruise ship's reference got its acceleration limit (the rate of turn stepped
+to 20 deg/min, the feed-forward kicking the pods by ``Kd r_max``): the limit's effect on the roll.
 
 A turn heels the ship (0.87 deg in a steady 20 deg/min turn at 23 kn, and its onset rings the roll
 resonance): the roll splits into a quasi-static heel (roll low-passed below ``HEEL_CUTOFF``, well
 under the 0.29 rad/s roll resonance) and the wave-frequency roll around it. Reductions are reported for the total roll and for the wave part.
 One 400 s run holds about 18 roll periods, so reductions swing by several points with the sea's
-random phases: ``--seeds N`` repeats the four runs on N seas and reports mean and spread.
+random phases: ``--seeds N`` repeats the runs on N seas and reports mean and spread.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ CASES = {
     "B": ("autopilot + stabilizer, course held", ["autopilot", "stabilizer"], False),
     "C": ("autopilot only, 30 deg course change", ["autopilot"], True),
     "D": ("autopilot + stabilizer, 30 deg course change", ["autopilot", "stabilizer"], True),
+    "E": ("as D, the course reference without its acceleration limit", ["autopilot", "stabilizer"], True),
 }
 
 
@@ -89,6 +95,15 @@ def roll_rms(t: np.ndarray, roll: np.ndarray, window: tuple[float, float] | None
     return math.degrees(float(np.sqrt(np.mean(roll**2))))
 
 
+def without_accel_limit(base: dict, workdir: Path) -> str:
+    """A copy of the base scenario's autopilot settings without the reference's acceleration limit (a file in ``workdir``)."""
+    settings = yaml.safe_load(resolve(base.get("autopilot", "default"), "autopilot").read_text())
+    (settings.get("turn_rate") or {}).pop("max_accel_deg_s2", None)
+    path = workdir / "autopilot_no_accel_limit.yaml"
+    path.write_text(yaml.safe_dump(settings))
+    return str(path)
+
+
 def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name: str) -> dict:
     """One bringup run of the base scenario with these controllers, turning or not; returns its summary.
 
@@ -99,6 +114,8 @@ def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name
     from ship_bridge.run import run_scenario
 
     scenario = dict(base, controllers=controllers, name=name)
+    if name.startswith("E"):
+        scenario["autopilot"] = without_accel_limit(base, workdir)
     if not turn:
         scenario["setpoints"] = [s for s in base["setpoints"] if s["course_deg"] == base["setpoints"][0]["course_deg"]]
     from ship_msgs.rosenv import private_domain
@@ -107,7 +124,7 @@ def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name
 
 
 def run_seed(base: dict, seed: int, workdir: Path) -> dict:
-    """The four cases on one sea; reductions (total and wave part, whole run and turn window) and the course change."""
+    """The five cases on one sea; reductions (total and wave part, whole run and turn window) and the course change."""
     base = dict(base, seed=seed)
     t0 = next(sp["time_s"] for sp in base["setpoints"] if sp["course_deg"] != base["setpoints"][0]["course_deg"])
     window = (t0, t0 + TURN_WINDOW)
@@ -123,6 +140,8 @@ def run_seed(base: dict, seed: int, workdir: Path) -> dict:
     out = {"seed": seed, "turn_window_s": list(window), "course_change_with_stabilizer": change,
            "course_change_autopilot_only": next(c for c in results["C"]["course_changes"] if abs(c["change_deg"]) > 1e-6),
            "roll_rms_deg": {k: roll_rms(t, x) for k, (t, x) in rolls.items()},
+           "roll_rms_turn_window_deg": {k: roll_rms(t, x, window) for k, (t, x) in rolls.items()},
+           "wave_roll_rms_turn_window_deg": {k: roll_rms(t, x, window) for k, (t, x) in waves.items()},
            "real_time_factor": {k: r["plant"]["real_time_factor"] for k, r in results.items()},
            "constraints_met": {"overshoot": change["overshoot_deg"] <= 0.5, "rise": change["rise_time_s"] <= 100.0,
                                "settling": change["settling_time_s"] <= 240.0}}
@@ -162,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
     parser.add_argument("--seed", type=int, help="first seed (default: the scenario's)")
-    parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the four cases on (default 1; about 1 min each)")
+    parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the five cases on (default 1; about 1 min each)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args(argv)
     if args.seeds < 1:
@@ -173,6 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         per_seed = [run_seed(base, seed, Path(tmp)) for seed in range(first, first + args.seeds)]
     keys = [f"{n}_{w}" for n in ("total", "wave") for w in ("run", "turn_window")]
     summary = {k: {f: mean_sd([r[k][f] for r in per_seed]) for f in ("held_pct", "turning_pct", "difference_points")} for k in keys}
+    for k in ("roll_rms_deg", "roll_rms_turn_window_deg", "wave_roll_rms_turn_window_deg"):
+        summary[k] = {case: mean_sd([r[k][case] for r in per_seed]) for case in CASES}
     report = {"scenario": args.scenario, "seeds": [r["seed"] for r in per_seed], "mean_sd": summary, "per_seed": per_seed,
               "constraints_met_all_seeds": all(all(r["constraints_met"].values()) for r in per_seed), "steady_turn": turn_budget(base)}
     if args.json:
@@ -191,6 +212,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         m = summary[k]
         print(f"  {label:34s} held {m['held_pct'][0]:5.1f} +- {m['held_pct'][1]:4.1f} %, turning {m['turning_pct'][0]:5.1f} +- "
               f"{m['turning_pct'][1]:4.1f} %, difference {m['difference_points'][0]:+5.1f} +- {m['difference_points'][1]:4.1f} points (aim: within 5)")
+    print("absolute roll RMS [deg], mean +- sd (whole run; turn window, total and wave-frequency):")
+    for case, (label, _, _) in CASES.items():
+        run, win, wave = (summary[k][case] for k in ("roll_rms_deg", "roll_rms_turn_window_deg", "wave_roll_rms_turn_window_deg"))
+        print(f"  {case} {label:58s} {run[0]:.3f} +- {run[1]:.3f}; {win[0]:.3f} +- {win[1]:.3f}, {wave[0]:.3f} +- {wave[1]:.3f}")
     print(f"autopilot constraints (overshoot 0.5 deg, rise 100 s, settling 240 s) met on every seed: {report['constraints_met_all_seeds']}")
     b = report["steady_turn"]
     print(f"steady turn at {b['rate_deg_min']:g} deg/min: heel {b['heel_deg']:+.2f} deg; holding it upright takes {b['fin_to_hold_deg']:.1f} deg "
