@@ -292,3 +292,27 @@ def test_a_restarted_recorder_logs_its_first_messages_at_the_graphs_time_not_zer
     alone.unstamped(T.HEADING_DEG.name, cdr.encode_float64(1.0))
     alone.flush()  # no state ever came: logged at the start
     assert out[-1] == (T.HEADING_DEG.name, 0)
+
+
+def test_an_announcement_is_logged_at_its_setpoints_step_even_when_the_next_state_overtakes_it():
+    """Lockstep: setpoint at t(k-1), the autopilot's announcement, then state k; the last two may arrive swapped."""
+    from ship_bridge.recorder import LogTimes
+    from ship_msgs import cdr
+
+    own, step = "g1/base_link_frd", 100_000_000
+    for overtaken in (False, True):
+        out: list[tuple[str, int]] = []
+        lt = LogTimes(lambda topic, data, t: out.append((topic, t)), graph_id="g1")
+        lt.state(cdr.encode_joint_state(0, own, ["yaw"], [0.0]))
+        lt.setpoint(cdr.encode_float64(390.0))  # the officer's order, published before state 1
+        if overtaken:
+            lt.state(cdr.encode_joint_state(step, own, ["yaw"], [0.0]))
+        lt.announcement(cdr.encode_float64(30.0))  # the same course, as the autopilot announces it (0..360)
+        if not overtaken:
+            lt.state(cdr.encode_joint_state(step, own, ["yaw"], [0.0]))
+        times = {topic: t for topic, t in out if topic in (T.COURSE_SETPOINT.name, T.SET_COURSE.name)}
+        assert times == {T.COURSE_SETPOINT.name: 0, T.SET_COURSE.name: 0}, overtaken
+    lt.state(cdr.encode_joint_state(2 * step, own, ["yaw"], [0.0]))
+    lt.announcement(cdr.encode_float64(30.0))  # a re-announcement two states later is logged when it came
+    lt.announcement(cdr.encode_float64(45.0))  # and so is a course nobody ordered on the setpoint topic
+    assert [t for topic, t in out if topic == T.SET_COURSE.name][-2:] == [2 * step, 2 * step]

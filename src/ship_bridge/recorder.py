@@ -32,7 +32,7 @@ from ship_base.stamps import Timeline
 from ship_base.units import NS, same_angle
 from ship_bridge.bag import BagWriter
 from ship_msgs import convert, rosenv
-from ship_msgs.cdr import encode_clock
+from ship_msgs.cdr import CdrError, decode_float64, encode_clock
 from ship_msgs import topics as T
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
@@ -77,6 +77,8 @@ class LogTimes:
         self.write = writer
         self.frame = T.graph_frame(graph_id).encode()
         self.clock_ns = 0
+        self._previous_ns = 0  # the graph's state before the latest one
+        self._setpoint: Optional[tuple[float, int]] = None  # the latest course setpoint [deg] and its log time
         self.timeline = Timeline()  # the graph's time goes forward; a new timeline (a restarted plant) after 3 states
         self._stepped = False  # a state of the graph has been logged at clock_ns
         self._ahead: dict[int, bytes] = {}  # /clock messages ahead of the graph's time, by stamp
@@ -105,7 +107,7 @@ class LogTimes:
         for stamp in sorted(t for t in self._ahead if t < ns):  # never matched by a state: not the plant's
             self._foreign_clock(self._ahead.pop(stamp))
         self._ahead.pop(ns, None)  # the plant's /clock of this step, which came first
-        self.clock_ns = ns
+        self._previous_ns, self.clock_ns = self.clock_ns, ns
         first = not self._stepped
         self._stepped = True
         if first:  # what came before the graph's first state is logged at its time, before it (the officer's first order)
@@ -131,6 +133,35 @@ class LogTimes:
         if self._hold(self.unstamped, topic, cdr):
             return
         self.write(topic, cdr, self.clock_ns)
+
+    def setpoint(self, cdr: bytes) -> None:
+        """A ``/bridge/course_setpoint``: logged at the graph's time, and remembered for its announcement."""
+        if self._hold(self.setpoint, cdr):
+            return
+        self.write(T.COURSE_SETPOINT.name, cdr, self.clock_ns)
+        try:
+            self._setpoint = (decode_float64(cdr), self.clock_ns)
+        except CdrError:
+            self._setpoint = None
+
+    def announcement(self, cdr: bytes) -> None:
+        """An ``/autopilot/set_course``: at the log time of the setpoint it answers, if that came one state ago.
+
+        In lockstep the plant publishes a setpoint, waits for the autopilot's announcement, then the
+        next state; on a busy host that state can reach the recorder before the announcement does
+        (two publishers, no order between them). The announcement belongs to the setpoint's step.
+        """
+        if self._hold(self.announcement, cdr):
+            return
+        ns = self.clock_ns
+        try:
+            course = decode_float64(cdr)
+        except CdrError:
+            course = math.nan
+        if (self._setpoint is not None and self._setpoint[1] == self._previous_ns < self.clock_ns
+                and same_angle(math.radians(course), math.radians(self._setpoint[0]))):
+            ns = self._previous_ns
+        self.write(T.SET_COURSE.name, cdr, ns)
 
     def clock(self, cdr: bytes) -> None:
         """A /clock from the domain: the plant's is logged already (from its state); anything else is logged as received."""
@@ -224,6 +255,7 @@ class RecorderNode:
         self.times = times
         self.stats_path = stats_path
         self.node = Node(T.RECORDER, context=context)
+        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())  # log times are its own: no sim time
         self.cpu = rosenv.CpuMeter()
         self.oversized = 0
         self.relay = OrderRelay()
@@ -237,6 +269,10 @@ class RecorderNode:
                 handler = self.times.state
             elif topic is T.CLOCK:
                 handler = self.times.clock
+            elif topic is T.COURSE_SETPOINT:
+                handler = self.times.setpoint
+            elif topic is T.SET_COURSE:
+                handler = self.times.announcement
             elif topic.type_name in HEADER_FIRST:
                 handler = lambda cdr, t=topic.name: self.times.stamped(t, cdr)  # noqa: E731
             else:
