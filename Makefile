@@ -1,14 +1,16 @@
-# Two commands for a newcomer: `make run` and `make test`. Both create .venv on first use.
-# make run SCENARIO=course_change_30   runs another scenario; make run ARGS="--seed 3" passes flags to bringup;
+# Three commands for a newcomer: `make run`, `make live` and `make test`. All create .venv on first use.
+# make run SCENARIO=course_change_30   runs another scenario in lockstep; make run ARGS="--seed 3" passes flags to bringup;
+# make live ARGS="--sea ss6" sails the cruise ship's whole bridge in real time until Ctrl-C; make live VESSEL=ore_carrier the other;
 # make test ARGS="-k graph" passes flags to pytest.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 SCENARIO ?= cruise_bridge_ss5
+VESSEL ?= cruise_ship
 ARGS   ?=
 
-.PHONY: run test install clean
+.PHONY: run live test install clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +22,9 @@ install: $(STAMP)
 
 run: $(STAMP)
 	$(PY) scripts/bringup.py --scenario $(SCENARIO) $(ARGS)
+
+live: $(STAMP)
+	$(PY) scripts/bringup.py --live --vessel $(VESSEL) $(ARGS)
 
 test: $(STAMP)
 	$(PY) -m pytest $(ARGS)

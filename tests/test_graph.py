@@ -26,9 +26,14 @@ DURATION = 240.0
 @pytest.fixture(scope="module")
 def scenario_run(tmp_path_factory):
     """One lockstep scenario run through bringup, shared by the tests that read its log."""
+    import yaml
+
     tmp = tmp_path_factory.mktemp("graph")
+    params = tmp / "autopilot_params.yaml"  # as ros2 param dump /autopilot writes it; the limit only changes when an alarm sounds
+    params.write_text(yaml.safe_dump({"/autopilot": {"ros__parameters": {"off_heading_limit_deg": 25.0, "graph_id": "gdumped"}}}))
     scenario = {"vessel": "ore_carrier", "duration_s": DURATION, "seed": 3, "initial_heading_deg": 350.0, "name": "short_turn",
-                "setpoints": [{"time_s": 0.0, "course_deg": 20.0}], "yaw_disturbance": {"std_deg_s": 0.02, "correlation_time_s": 10.0}}
+                "setpoints": [{"time_s": 0.0, "course_deg": 20.0}], "yaw_disturbance": {"std_deg_s": 0.02, "correlation_time_s": 10.0},
+                "parameters": [str(params)]}
     result = run_scenario(scenario, log_dir=tmp / "logs", timeout=120).check()
     return result.summary, result.stdout
 
@@ -41,6 +46,8 @@ def test_scenario_summary(scenario_run):
     assert change["change_deg"] == pytest.approx(30.0)  # 350 -> 20 the short way, to starboard
     assert 0 < change["rise_time_s"] < 120 and change["overshoot_deg"] < 0.5
     assert "== ship-bridge run summary" in stdout and summary["log"] in stdout
+    used = summary["nodes"]["autopilot"]["parameters"]
+    assert used["off_heading_limit_deg"] == 25.0 and used["gains.kp"] > 0  # the scenario's parameters file, the rest the files'
 
 
 def test_log_opens_with_rosbags_and_mcap_ros2_with_sensible_counts(scenario_run):

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from ship_bridge.bag import read_messages, read_raw, scan_log
+from live_session import client_context
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
 from ship_msgs import topics as T
@@ -82,23 +83,15 @@ class Watcher:
     def heading_deg(self) -> float:
         return math.degrees(self.states[-1][2]) % 360
 
-    def close(self) -> None:
-        self.ex.shutdown()
-        self.node.destroy_node()
-
 
 @pytest.fixture(scope="module")
 def session(tmp_path_factory):
     """The whole hostile session on one graph; returns what each attack sent and what the graph did."""
-    import rclpy
-
     tmp = tmp_path_factory.mktemp("hostile")
-    context = rclpy.Context()
-    rclpy.init(context=context)
     graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, restart=True).start()
-    watcher = Watcher(context)
     out: dict = {"tmp": tmp}
-    try:
+    with client_context(graph) as context:
+        watcher = Watcher(context)
         watcher.until(lambda: len(watcher.states) > 20, 60, "the graph's first states")
         # a user's order, the way ros2 topic pub --once does it with its default wait
         out["order"] = peer("order", 10.0)
@@ -149,11 +142,6 @@ def session(tmp_path_factory):
         out["heading_at_end"] = watcher.heading_deg()
         out["children"] = graph.children()
         out["result"] = graph.stop(timeout=60)
-    finally:
-        if graph.proc.poll() is None:
-            graph.proc.kill()
-        watcher.close()
-        rclpy.try_shutdown(context=context)
     return out
 
 

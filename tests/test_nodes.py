@@ -129,7 +129,7 @@ def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_cont
     run = PlantRun(lockstep=True, duration=duration, controllers=(T.AUTOPILOT,), settle=0.1,
                    setpoints=(SetpointEvent(time=0.0, course=math.radians(30)), SetpointEvent(time=30.0, course=math.radians(350))))
     plant = PlantNode(ore_carrier, run, vessel_info("ore_carrier"), GRAPH, readers=(), context=ros_context)
-    ap = AutopilotNode(AutopilotCore(GAINS, LIMIT), "rudder", GRAPH, wait_subscribers=1, context=ros_context)
+    ap = AutopilotNode(AutopilotCore(GAINS, LIMIT), "rudder", GRAPH, wait_for=(T.PLANT,), context=ros_context)
     probe = Node("probe", context=ros_context)
     states: list[JointState] = []
     probe.create_subscription(JointState, T.STATE.name, states.append, T.STATE.qos.recorder())

@@ -6,6 +6,9 @@ method: fwlqr
 actuators: [fin, pod]
 design_frequency_rad_s: null
 nominal_search: {omega_min_rad_s: 0.1, omega_max_rad_s: 1.98, omega_step_rad_s: 0.04}
+lqr:                # used after a run-time switch to method lqr (ros2 param set /stabilizer method lqr)
+  q: {v: 0.0, p: 100.0, r: 0.0, phi: 1000.0, psi: 10.0, alpha: 0.0, delta_rate: 0.0, delta: 0.0}
+  r: {fin: 1.0, pod: 1.0}
 fwlqr:
   rho: 0.1
   roll_weight:

@@ -56,8 +56,16 @@ class StabilizerCore:
         self.heading_ref: Optional[float] = None  # heading held when alone [rad]
         self.rejected = 0
         self.now_ns = 0
+        self.enabled = True  # off: fins and pods at zero, the weight filters running on
         if controller is None:
             self.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid stabilizer gain: fins and pods held at zero", Level.ERROR)
+
+    def switch(self, controller: Optional[FwLqrController]) -> None:
+        """A new gain, in force from the next state (its weight filters start from rest)."""
+        self.controller = controller
+        self.xi = None if controller is None else controller.initial_state()
+        if controller is not None:
+            self.panel.clear(AlarmName.NO_VALID_GAINS, "gain designed")
 
     def state(self, stamp_ns: int, joints: dict[str, tuple[float, float]]) -> Optional[np.ndarray]:
         """The command ``[alpha_c, delta_c]`` [rad] answering a valid state (``REQUIRED`` joints present); None: not answered."""
@@ -72,7 +80,7 @@ class StabilizerCore:
         self.panel.clear(AlarmName.REJECTED_INPUT, "valid state")
         if self.controller is None:
             return np.zeros(2)
-        active = stamp_ns / NS >= self.switch_on
+        active = self.enabled and stamp_ns / NS >= self.switch_on
         if self.hold_heading and self.heading_ref is None and active:
             self.heading_ref = joints["yaw"][0]
         x = stabilizer_state(joints, self.heading_ref if self.hold_heading else None, self.share)

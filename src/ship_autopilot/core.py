@@ -36,6 +36,45 @@ ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in fo
 MAX_GAP = 60.0  # s of sim time between consecutive gyro states before a stamp is an outlier
 
 
+def settings_mapping(gains_name: str, config_name: str) -> dict:
+    """The run-time mapping of an autopilot: its settings file's keys, and ``gains`` as in its gains file.
+
+    A rate of turn or an acceleration limit of 0 stands for none (the file's ``null``), so that every
+    setting is a number a ``ros2 param set`` can change.
+    """
+    from ship_base.config import read_yaml, resolve
+
+    settings = read_yaml(resolve(config_name, "autopilot"))
+    gains = read_yaml(resolve(gains_name, "gains"))
+    mapping = dict(settings) if isinstance(settings, dict) else {}
+    turn = mapping.get("turn_rate") or {}
+    mapping["turn_rate"] = {"max_rate_deg_min": turn.get("max_rate_deg_min", 0.0), "time_constant_s": turn.get("time_constant_s", 20.0),
+                            "max_accel_deg_s2": turn.get("max_accel_deg_s2") or 0.0}
+    mapping["gains"] = dict(gains.get("gains", {})) if isinstance(gains, dict) else {}
+    return mapping
+
+
+def settings_from(mapping: dict) -> tuple[PDGains, AutopilotConfig]:
+    """Gains and settings of a run-time mapping (see :func:`settings_mapping`).
+
+    Raises
+    ------
+    ConfigError
+        Naming the key, the value and what was expected.
+    """
+    from ship_base.config import load
+
+    rest = {k: v for k, v in mapping.items() if k != "gains"}
+    turn = dict(rest.get("turn_rate") or {})
+    if not turn.get("max_rate_deg_min"):
+        rest["turn_rate"] = None  # 0: the setpoint is stepped, as in paper 1
+    else:
+        if not turn.get("max_accel_deg_s2"):
+            turn.pop("max_accel_deg_s2", None)
+        rest["turn_rate"] = turn
+    return load(PDGains, mapping.get("gains", {}), "gains"), load(AutopilotConfig, rest, "autopilot")
+
+
 @dataclass(frozen=True)
 class Reply:
     """What the node publishes after an event: a command (stamped) and/or a course to announce."""
@@ -163,6 +202,14 @@ class AutopilotCore:
         command = 0.0 if self.sup.gyro_stale(self.now_ns / NS) else self.last_command
         self.last_command = command
         return Reply(command=command, stamp_ns=stamp_ns)
+
+    def reconfigure(self, gains: Optional[PDGains], config: AutopilotConfig) -> None:
+        """New gains and settings, in force from the next state (the course reference keeps its state)."""
+        self.gains = gains
+        self.config = config
+        self.sup.config = config
+        if gains is not None:
+            self.panel.clear(AlarmName.NO_VALID_GAINS, "gains set")
 
     def foreign_state(self, frame: str, count: int) -> None:
         """A state of another graph (its ``frame_id``): not answered, alarmed until 10 s of own sim time pass without one."""

@@ -17,16 +17,29 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Reply
+from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Reply, settings_from, settings_mapping
 from ship_autopilot.pd import PDGains, load_gains
+from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.supervision import AutopilotConfig
 from ship_base.alarms import Throttle
 from ship_base.config import ConfigError, load_file, resolve
-from ship_msgs import rosenv
+from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 
 #: Wall s a restarted autopilot waits for the course in force (the plant re-sends it every 0.5 s of sim time).
 RESTART_ENGAGE_WAIT = 30.0
+
+#: The autopilot's run-time parameters: the keys of its gains and settings files.
+PARAMS = (
+    params.Param("gains.kp", "proportional gain Kp of eq. 4 [rad of steering per rad of heading error]", within=PDGains),
+    params.Param("gains.kd_s", "derivative gain Kd of eq. 4 [s]: rad of steering per rad/s of yaw rate", within=PDGains),
+    params.Param("turn_rate.max_rate_deg_min", "rate of turn limit of the course reference [deg/min], 5..500; 0: the setpoint is "
+                 "stepped, as in paper 1"),  # no descriptor range: 0 is outside it
+    params.Param("turn_rate.time_constant_s", "time constant of the reference's final approach to the new course [s]", within=TurnRateReference),
+    params.Param("turn_rate.max_accel_deg_s2", "limit of the reference's change of rate of turn [deg/s^2]; 0: none", within=TurnRateReference),
+    params.Param("off_heading_limit_deg", "off-heading alarm threshold [deg]", within=AutopilotConfig),
+    params.Param("gyro_timeout_s", "sim time without a valid gyro state before the alarm and midships [s]", within=AutopilotConfig),
+)
 
 
 class AutopilotNode:
@@ -39,19 +52,22 @@ class AutopilotNode:
         Actuator name in the command (``rudder``; ``pod`` on the cruise ship).
     graph_id : str
         This graph's identity: states of other graphs are not answered.
-    wait_subscribers : int
-        Subscribers the command topic must have before the autopilot listens to the state, so its
-        first answer reaches the plant and the recorder (0: listen at once).
+    wait_for : sequence of str
+        Nodes that must subscribe to the command topic before the autopilot listens to the state, so
+        its first answer reaches the plant and the recorder (empty: listen at once).
     wait_for_course : bool
         Once connected, wait up to the core's ``engage_wait`` for the course in force before
         engaging (a restarted autopilot: the plant re-sends the course to a silent one).
     controllers : sequence of str
         The run's controllers (who may publish the command topics; others are alarmed).
+    settings : dict, optional
+        The run-time mapping (:func:`ship_autopilot.core.settings_mapping`): its settings become ROS
+        parameters (:data:`PARAMS`); None: no parameters (tests).
     context : rclpy.Context, optional
     """
 
-    def __init__(self, core: AutopilotCore, steering_joint: str, graph_id: str, wait_subscribers: int = 0, wait_for_course: bool = False,
-                 controllers: Sequence[str] = (T.AUTOPILOT,), context=None):
+    def __init__(self, core: AutopilotCore, steering_joint: str, graph_id: str, wait_for: Sequence[str] = (), wait_for_course: bool = False,
+                 controllers: Sequence[str] = (T.AUTOPILOT,), settings: Optional[dict] = None, context=None):
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
@@ -71,8 +87,15 @@ class AutopilotNode:
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=T.COURSE_SETPOINT.qos.subscriber(T.INBOUND_DEPTH))
         self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
-        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
-        self.wait_subscribers = wait_subscribers
+        self.params: Optional[params.ParamSet] = None
+        if settings is None:
+            self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
+        else:
+            self.params = params.ParamSet(PARAMS, settings, settings_from, lambda gc: self.core.reconfigure(*gc))
+            params.declare(self.node, self.params)
+            params.declare_info(self.node, "steering_joint", steering_joint, "the actuator this autopilot commands")
+            params.declare_info(self.node, "graph_id", graph_id, "this graph's identity (frame_id prefix)")
+        self.wait_for = tuple(wait_for)
         self.wait_for_course = wait_for_course
         self._state_sub = None
         self._listen_timer = self.node.create_timer(0.02, self._maybe_listen, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -85,7 +108,7 @@ class AutopilotNode:
     def _maybe_listen(self) -> None:
         if self._state_sub is not None:
             return
-        matched = self.pub_command.get_subscription_count() >= self.wait_subscribers
+        matched = rosenv.readers_present(self.pub_command, self.node, self.wait_for)
         if self.core.may_listen(time.monotonic(), matched, waiting=self.wait_for_course):
             self._state_sub = rosenv.subscribe(self.node, T.STATE, self._on_state, raw=True)
             self._listen_timer.cancel()
@@ -142,7 +165,7 @@ class AutopilotNode:
     def stats(self) -> dict:
         """What the autopilot saw, for bringup's summary."""
         return {"rejected": self.core.rejected, "foreign_states": self.foreign, "alarms_raised": dict(self.core.panel.raised_count),
-                "cpu": self.cpu.summary()}
+                "parameters": self.params.values() if self.params else None, "cpu": self.cpu.summary()}
 
     def _stamp_of(self, data: bytes) -> Optional[int]:
         """The stamp of a state that failed validation, when its header is this graph's and readable."""
@@ -175,7 +198,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m ship_autopilot.node --run RUN.yaml``."""
     parser = argparse.ArgumentParser(prog="ship_autopilot.node", description="PD heading autopilot (paper 1, eq. 4).")
     parser.add_argument("--run", required=True, help="run file written by bringup (scenario, gains, settings, graph identity)")
-    parser.add_argument("--wait-subscribers", type=int, default=2, help="subscribers the command topic needs before listening")
+    parser.add_argument("--wait-for", nargs="*", default=[T.PLANT, T.RECORDER], help="nodes that must read the command topic before "
+                        "the autopilot listens (default: plant recorder)")
     parser.add_argument("--restarted", action="store_true", help="a restart: wait longer for the course in force (the plant re-sends it)")
     parser.add_argument("--stats", type=Path, help="write what the node saw as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
@@ -189,6 +213,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         info = vessel_info(spec.scenario.vessel, spec.scenario.speed_kn)
         core, problem = load_autopilot(spec.scenario.gains, spec.scenario.autopilot, info.steering_limit, info.sample_period,
                                        RESTART_ENGAGE_WAIT)
+        settings = settings_mapping(spec.scenario.gains, spec.scenario.autopilot)
     except ConfigError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2
@@ -196,14 +221,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"autopilot: {problem}; no valid gains, rudder held midships", file=sys.stderr)
 
     def make() -> AutopilotNode:
-        ap = AutopilotNode(core, info.steering_joint, spec.graph_id, args.wait_subscribers, wait_for_course=args.restarted,
-                           controllers=spec.scenario.controllers)
+        ap = AutopilotNode(core, info.steering_joint, spec.graph_id, args.wait_for, wait_for_course=args.restarted,
+                           controllers=spec.scenario.controllers, settings=settings)
         if core.gains is not None:
             ap.log.info(f"gains kp={core.gains.kp:g} kd={core.gains.kd:g} s; steering {info.steering_joint} "
                         f"limit {math.degrees(info.steering_limit):g} deg")
         return ap
 
-    rosenv.run_node(make, ros_args, stats=args.stats)
+    try:
+        rosenv.run_node(make, ros_args, stats=args.stats)
+    except ConfigError as exc:  # a parameters file with a bad value
+        print(f"autopilot: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -103,6 +103,23 @@ def _range_text(meta: Mapping[str, Any]) -> str:
     return " and ".join(parts)
 
 
+def bounds(cls: type, key: str) -> tuple[float | None, float | None, str]:
+    """``(lo, hi, text)`` of the field of ``cls`` with YAML key ``key``: its inclusive-or-open bounds in the YAML unit.
+
+    ``text`` says them as the loader's messages do (``>= 5 and <= 500``); ``(None, None, "")`` for
+    a field without bounds.
+
+    Raises
+    ------
+    KeyError
+        If ``cls`` has no field with that key.
+    """
+    for f in dataclasses.fields(cls):
+        if _yaml_key(f) == key:
+            return f.metadata.get("lo"), f.metadata.get("hi"), _range_text(f.metadata)
+    raise KeyError(f"{cls.__name__} has no setting {key!r}")
+
+
 def _check_number(value: Any, where: str, meta: Mapping[str, Any], integer: bool) -> float | int:
     kind = "an integer" if integer else "a number"
     expect = meta.get("expect") or kind

@@ -55,6 +55,7 @@ class Child:
     module: str
     args: tuple[str, ...]
     proc: subprocess.Popen
+    ros_args: tuple[str, ...] = ()
     restarts: int = 0
     reported: bool = False
 
@@ -63,11 +64,11 @@ class Child:
         return self.proc.poll() is None
 
 
-def start(role: str, module: str, args: Sequence[str], env: dict[str, str]) -> Child:
-    """Start ``python -m module args`` in its own session (Ctrl-C reaches bringup only)."""
-    cmd = [sys.executable, "-m", module, *args]
+def start(role: str, module: str, args: Sequence[str], env: dict[str, str], ros_args: Sequence[str] = ()) -> Child:
+    """Start ``python -m module args [--ros-args ros_args]`` in its own session (Ctrl-C reaches bringup only)."""
+    cmd = [sys.executable, "-m", module, *args, *(["--ros-args", *ros_args] if ros_args else [])]
     proc = subprocess.Popen(cmd, env=env, start_new_session=True, preexec_fn=_die_with_parent if sys.platform == "linux" else None)
-    return Child(role, module, tuple(args), proc)
+    return Child(role, module, tuple(args), proc, tuple(ros_args))
 
 
 @dataclass
@@ -122,7 +123,7 @@ class Watch:
             args.append(f"--file-index={index}")
         elif "--restarted" not in args:
             args.append("--restarted")
-        child = start(c.role, c.module, args, self.env)
+        child = start(c.role, c.module, args, self.env, c.ros_args)
         child.restarts = c.restarts + 1
         return child
 
@@ -158,13 +159,38 @@ class Signals:
         signal.signal(signal.SIGTERM, self._handler)
 
 
-def log_metrics(log: Path, scenario, info, frame: str) -> dict:
-    """What the log says about the run: step metrics and J of each course change; roll where modelled."""
+def courses_taken(log: Path) -> list[tuple[float, float]]:
+    """``[(log time s, course rad)]``: the first course the autopilot announced and each change of it.
+
+    A live run's course changes are the orders the autopilot took (from ``ros2 topic pub`` or the
+    console), in the log at the sim time they were announced.
+    """
+    from ship_bridge.bag import read_raw
+    from ship_msgs.cdr import CdrError, decode_float64
+
+    out: list[tuple[float, float]] = []
+    for m in read_raw(log, [T.SET_COURSE.name]):
+        try:
+            course = math.radians(decode_float64(m.data))
+        except CdrError:
+            continue
+        if math.isfinite(course) and (not out or abs(wrap_to_pi(course - out[-1][1])) > 1e-12):
+            out.append((m.log_time * 1e-9, course))
+    return out
+
+
+def log_metrics(log: Path, scenario, info, frame: str, lockstep: bool = True) -> dict:
+    """What the log says about the run: step metrics and J of each course change; roll where modelled.
+
+    The course changes are the scenario's setpoints in lockstep, the courses the autopilot took
+    (:func:`courses_taken`) in a live run.
+    """
     import numpy as np
 
     from ship_autopilot.metrics import step_metrics
     from ship_bridge.bag import read_raw
     from ship_msgs.convert import InvalidMessage, parse_joint_state
+    from ship_sim.scenario import SetpointEvent
 
     steer = info.steering_joint
     rows = []
@@ -182,7 +208,7 @@ def log_metrics(log: Path, scenario, info, frame: str) -> dict:
     heading = np.unwrap(heading)
     changes = []
     previous = scenario.initial_heading
-    events = list(scenario.setpoints)
+    events = list(scenario.setpoints) if lockstep else [SetpointEvent(time=t_s, course=c) for t_s, c in courses_taken(log)]
     for i, ev in enumerate(events):
         end = events[i + 1].time if i + 1 < len(events) else t[-1] + 1.0
         mask = (t >= ev.time) & (t < end)
@@ -214,41 +240,47 @@ def _finite_or_none(obj):
     return obj
 
 
-def _status_loop(children: list[Child], watch: Watch, t0: float, signals: Signals) -> None:
-    """Live mode: one status line a second from the graph's own topics, until Ctrl-C or the plant ends."""
+def _status_loop(p: Plan, children: list[Child], watch: Watch, t0: float, signals: Signals, foxglove_port: Optional[int] = None) -> None:
+    """Live mode: one status line a second (:class:`ship_bridge.status.StatusBoard`), until Ctrl-C or the plant ends.
+
+    ``foxglove_port``: also serve the graph's topics to Foxglove (:class:`ship_bridge.foxglove_view.FoxgloveView`).
+    """
     import rclpy
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
 
-    from ship_msgs.convert import InvalidMessage, parse_joint_state
+    from ship_bridge.status import StatusBoard
+    from ship_msgs.convert import InvalidMessage, parse_joint_state, read_diagnostics
 
-    state = {"t": 0.0, "heading": float("nan"), "steer": float("nan"), "course": float("nan")}
+    board = StatusBoard(T.graph_frame(p.spec.graph_id), p.info.steering_joint)
 
     def on_state(data):
         try:
-            ns, _, joints = parse_joint_state(data)
+            board.state(*parse_joint_state(data))
         except InvalidMessage:
-            return
-        state["t"] = ns * 1e-9
-        state["heading"] = math.degrees(joints["yaw"][0]) % 360 if "yaw" in joints else math.nan
-        state["steer"] = math.degrees(joints.get("rudder", joints.get("pod", (math.nan, 0)))[0])
-
-    def on_course(msg):
-        state["course"] = msg.data
+            pass  # the plant and the controllers report bad states; the display shows the last good one
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # bringup's own handlers stop the graph in order
     try:
         node = Node("bridge_status")
         rosenv.subscribe(node, T.STATE, on_state, raw=True)
-        rosenv.subscribe(node, T.SET_COURSE, on_course)
+        rosenv.subscribe(node, T.SET_COURSE, lambda msg: board.set_course(msg.data))
+        rosenv.subscribe(node, T.DIAGNOSTICS, lambda msg: board.diagnostics(msg.header.frame_id, read_diagnostics(msg)))
+        view = None
+        if foxglove_port is not None:
+            from ship_bridge.foxglove_view import FoxgloveView
+
+            view = FoxgloveView(node, foxglove_port)
+            print(f"bringup: Foxglove live view on {view.url} (layout: config/foxglove/ship_bridge.json)", flush=True)
         next_line = time.monotonic() + 1.0
         while children[0].alive and not signals.caught:
             rclpy.spin_once(node, timeout_sec=0.1)
             watch.check(children, t0)
             if time.monotonic() >= next_line:
                 next_line += 1.0
-                print(f"t={state['t']:8.1f} s  heading {state['heading']:6.1f} deg  set course {state['course']:6.1f} deg  "
-                      f"rudder {state['steer']:+6.1f} deg", flush=True)
+                print(board.line(), flush=True)
+        if view is not None:
+            view.stop()
     finally:
         rclpy.try_shutdown()
 
@@ -338,6 +370,23 @@ def graph_identity(mapping: dict, lockstep: bool) -> str:
     return "g" + hashlib.sha256(json.dumps(mapping, sort_keys=True, default=str).encode()).hexdigest()[:8]
 
 
+#: Sea states by their WMO code: significant height [m] and most probable modal period [s] (ITTC; paper 2's SS5).
+SEA_STATES = {"ss3": (0.88, 7.5), "ss4": (1.88, 8.8), "ss5": (3.25, 9.7), "ss6": (5.0, 12.4), "ss7": (7.5, 15.0)}
+
+
+def sea_from_flags(args: argparse.Namespace) -> Optional[dict]:
+    """The ``waves`` mapping the sea flags ask for (None: leave the scenario's; kind ``none``: calm)."""
+    if args.sea is None and args.hs is None and args.t0 is None:
+        return None
+    if args.sea == "calm":
+        if args.hs is not None or args.t0 is not None:
+            raise ConfigError("--sea calm: expected no --hs or --t0 with a calm sea")
+        return {"kind": "none"}
+    hs, t0 = SEA_STATES.get(args.sea or "ss5")
+    return {"kind": "irregular", "significant_height_m": hs if args.hs is None else args.hs,
+            "modal_period_s": t0 if args.t0 is None else args.t0, "direction_deg": args.wave_direction}
+
+
 def plan(args: argparse.Namespace) -> Plan:
     """Everything bringup checks before it starts a process: flags, scenario, vessel, gains and settings, log directory.
 
@@ -356,6 +405,15 @@ def plan(args: argparse.Namespace) -> Plan:
     if not (args.rtf > 0 and math.isfinite(args.rtf)):
         raise ConfigError(f"--rtf: expected a positive real-time factor, found {args.rtf}")
     lockstep = bool(args.scenario) and not args.live
+    if args.foxglove:
+        if lockstep:
+            raise ConfigError("--foxglove: the live view is for live runs (add --live, or leave out --scenario)")
+        if not 0 <= args.foxglove_port <= 65535:
+            raise ConfigError(f"--foxglove-port: expected a TCP port 0..65535, found {args.foxglove_port}")
+        import importlib.util
+
+        if importlib.util.find_spec("foxglove") is None:
+            raise ConfigError("--foxglove: the Foxglove SDK is not installed (pip install -e '.[foxglove]')")
     if args.scenario:
         mapping, where = scenario_data(args.scenario, seed=args.seed)
     else:
@@ -364,6 +422,15 @@ def plan(args: argparse.Namespace) -> Plan:
     if args.gains:
         resolve(args.gains, "gains")
         mapping["gains"] = args.gains
+    if args.speed_kn is not None:
+        mapping["speed_kn"] = args.speed_kn
+    sea = sea_from_flags(args)
+    if sea is not None:
+        mapping["waves"] = sea
+        if sea["kind"] == "none":
+            mapping.pop("waves")
+    if args.params:
+        mapping["parameters"] = [*mapping.get("parameters", ()), *(str(path.resolve()) for path in args.params)]
     scenario = load(Scenario, mapping, where)
     info = vessel_info(scenario.vessel, scenario.speed_kn)
     check_context(info, scenario.vessel_context(), where)
@@ -392,6 +459,11 @@ def node_args(p: Plan, role: str) -> list[str]:
     return ["--run", str(p.run_file), "--stats", str(p.log_dir / "nodes" / f"{role}.json")]
 
 
+def ros_args(p: Plan) -> list[str]:
+    """The ROS arguments every node gets: the run's parameters files (each node takes its own entries)."""
+    return [arg for path in p.spec.scenario.parameters for arg in ("--params-file", path)]
+
+
 def _read_stats(log_dir: Path) -> dict[str, Any]:
     out = {}
     for path in sorted((log_dir / "nodes").glob("*.json")):
@@ -418,6 +490,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--log-dir", type=Path, default=rosenv.DEFAULT_LOG_DIR, help="where run directories go (default logs/)")
     parser.add_argument("--summary-json", type=Path, help="also write the summary as JSON to this path")
     parser.add_argument("--restart", action="store_true", help="restart a controller that dies (up to 3 times); it picks up the course in force")
+    parser.add_argument("--foxglove", action="store_true", help="live: serve the graph's topics to Foxglove (WebSocket on 127.0.0.1; "
+                        "needs the foxglove extra)")
+    parser.add_argument("--foxglove-port", type=int, default=8765, help="port of the Foxglove live view (default 8765; 0: any free one)")
+    sea = parser.add_argument_group("the sea and the ship (a live run's, or over a scenario's)")
+    sea.add_argument("--sea", choices=["calm", *SEA_STATES], help="calm, or an ITTC sea state (Hs and the most probable modal period)")
+    sea.add_argument("--hs", type=float, help="significant wave height [m] (irregular sea; default the sea state's)")
+    sea.add_argument("--t0", type=float, help="modal period [s] (irregular sea; default the sea state's)")
+    sea.add_argument("--wave-direction", type=float, default=90.0, help="wave direction relative to the bow [deg] (default 90: beam sea)")
+    sea.add_argument("--speed-kn", type=float, help="ship speed [kn] where the model is speed dependent (the cruise ship)")
+    sea.add_argument("--params", type=Path, action="append", help="a parameters file for the nodes (a ros2 param dump of one or more), "
+                     "as a scenario's parameters: (repeat for several)")
     args = parser.parse_args(argv)
 
     signals = Signals()
@@ -451,8 +534,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if not signals.caught:
             recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
-            ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env) for role in scenario.controllers]
-            plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env)
+            ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env, ros_args(p)) for role in scenario.controllers]
+            plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env, ros_args(p))
             children = [plant, *ctrl, recorder]
             print(f"bringup: {'live' if not p.spec.lockstep else 'scenario'} {scenario.name} ({scenario.vessel}) -> {p.log_dir}", flush=True)
         if p.spec.lockstep:
@@ -463,7 +546,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 watch.check(children, wall0)
                 time.sleep(0.05)
         elif children:
-            _status_loop(children, watch, wall0, signals)
+            _status_loop(p, children, watch, wall0, signals, args.foxglove_port if args.foxglove else None)
             failed_start = failed_start or next((c for c in children if c.restarts == 0 and c.proc.poll() == STARTUP_FAILURE), None)
         if children and failed_start is None:
             watch.check(children, wall0)  # a plant that died ended the loop: report it
@@ -493,7 +576,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                "log": str(p.log_dir), "wall_time_s": wall, "interrupted": signals.caught, "exit_codes": codes,
                "child_failures": watch.events, "plant": nodes.get(T.PLANT), "nodes": nodes, "duration_s": scenario.duration}
     try:
-        summary.update(log_metrics(p.log_dir, scenario, p.info, T.graph_frame(p.spec.graph_id)))
+        summary.update(log_metrics(p.log_dir, scenario, p.info, T.graph_frame(p.spec.graph_id), p.spec.lockstep))
         summary["recorder_gaps"] = recorder_gaps(p.log_dir)
     except ValueError as exc:  # an unreadable log: say so, keep the rest of the summary
         summary["log_problem"] = str(exc)

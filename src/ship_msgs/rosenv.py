@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 #: Where run directories go unless told otherwise (relative to the working directory, like ``ros2 bag record``).
 DEFAULT_LOG_DIR = Path("logs")
@@ -151,6 +151,18 @@ def publisher(node, topic) -> Any:
 def subscribe(node, topic, callback: Callable, raw: bool = False, qos: Any = None) -> Any:
     """A subscription to contract ``topic`` with the nodes' QoS (volatile; latched topics transient-local)."""
     return node.create_subscription(topic.msg_class, topic.name, callback, qos or topic.qos.subscriber(), raw=raw)
+
+
+def readers_present(publisher, node, readers: Sequence[str]) -> bool:
+    """Whether the nodes named ``readers`` subscribe to ``publisher``'s topic (and as many readers are matched).
+
+    A count alone is not enough: any outside subscriber (``ros2 topic echo``, a Foxglove view)
+    counts, and the first answers could go out before the recorder reads them.
+    """
+    if publisher.get_subscription_count() < len(readers):
+        return False
+    names = {info.node_name for info in node.get_subscriptions_info_by_topic(publisher.topic_name)}
+    return set(readers) <= names
 
 
 #: Why a node refuses ``use_sim_time: true`` (rclpy's time source would read /clock, which anyone can publish).

@@ -210,10 +210,16 @@ DIAGNOSTICS = Topic(
     "", "when an alarm is raised or cleared, repeated every 10 s of sim time while active", Qos(depth=100),
 )
 
+PARAMETER_EVENTS = Topic(
+    "/parameter_events", "rcl_interfaces/msg/ParameterEvent", "every node (rclpy)", (RECORDER,),
+    "every run-time parameter change (ros2 param set): node, new and changed parameters, stamped in wall time",
+    "", "on every change", Qos(depth=1000, durability=Durability.VOLATILE),
+)
+
 #: Every topic of the contract, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (
     CLOCK, COURSE_SETPOINT, STATE, RUDDER_COMMAND, STABILIZER_COMMAND, SET_COURSE, WAVE_ELEVATION, HEADING_DEG, RUDDER_DEG, ROLL_DEG,
-    DIAGNOSTICS,
+    DIAGNOSTICS, PARAMETER_EVENTS,
 )
 
 #: In a controller's ``owns``: the vessel's steering actuator (``rudder`` on the ore carrier, ``pod`` on the cruise ship).

@@ -12,14 +12,15 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
 
 from ship_base.alarms import AlarmName, Level, Throttle
-from ship_base.config import ConfigError
+from ship_base.config import ConfigError, setting
 from ship_base.units import NS
-from ship_msgs import rosenv
+from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_sim.lockstep import Finished, Integrate, Log, PlantProtocol, PlantRun, PublishState, SendCourse, StartLive
 from ship_sim.scenario import RunSpec, load_run
@@ -43,11 +44,16 @@ class PlantNode:
         This graph's identity (the ``frame_id`` prefix of every stamped message).
     readers : tuple of str
         Nodes that must read ``/ship/state`` before the run starts (the controllers, the recorder).
+    sea : dict, optional
+        The scenario's ``seed`` and its ``waves`` / ``yaw_disturbance`` (raw YAML): they become ROS
+        parameters (:func:`sea_params`); a change puts the new sea in at the next step. None: no
+        parameters (tests).
     context : rclpy.Context, optional
         A private context (tests); the default context otherwise.
     """
 
-    def __init__(self, vessel: Vessel, run: PlantRun, info: VesselInfo, graph_id: str, readers: Sequence[str] = (), context=None):
+    def __init__(self, vessel: Vessel, run: PlantRun, info: VesselInfo, graph_id: str, readers: Sequence[str] = (),
+                 sea: Optional[dict] = None, context=None):
         from rclpy.node import Node
 
         from ship_msgs import convert
@@ -87,7 +93,18 @@ class PlantNode:
         rosenv.subscribe(self.node, T.SET_COURSE, self._on_set_course)
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=deep(T.COURSE_SETPOINT))
         self.watch = rosenv.GraphWatch(self.node, self.protocol.panel, run.controllers)
-        self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
+        self.info = info
+        self._new_vessel: Optional[Vessel] = None  # a sea a parameter asked for, for the next step
+        self.seas = 0
+        self.params: Optional[params.ParamSet] = None
+        if sea is None:
+            self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
+        else:
+            self.params = params.ParamSet(sea_params(info), sea_mapping(info, sea), context_from, self._resea)
+            params.declare(self.node, self.params)
+            for name, value, what in (("vessel", info.name, "the vessel"), ("mode", "lockstep" if run.lockstep else "live", "lockstep or live"),
+                                      ("rtf", float(run.rtf), "real-time factor of a live run"), ("graph_id", graph_id, "this graph's identity")):
+                params.declare_info(self.node, name, value, what)
         # Before the run starts, any state on /ship/state is another graph's: this domain is taken (bringup's own
         # probe may have looked too early, while the other graph was busy); the plant then refuses to start.
         self.refused: Optional[str] = None
@@ -103,6 +120,9 @@ class PlantNode:
     def _do(self, decisions) -> None:
         for d in decisions:
             if isinstance(d, Integrate):
+                if self._new_vessel is not None:  # the sea a parameter asked for, from this step on
+                    self.vessel, self._new_vessel = self._new_vessel, None
+                    self.seas += 1
                 self.x = self.vessel.step(d.t_ns / NS, self.x, d.u)
                 self.u = d.u
             elif isinstance(d, PublishState):
@@ -200,10 +220,78 @@ class PlantNode:
         if math.isfinite(course):
             self._do(self.protocol.announced(time.monotonic(), course))
 
+    def _resea(self, context) -> None:
+        """A new sea or disturbance, in force from the next step.
+
+        Realised here, in the parameter callback (some 2 ms for an irregular sea of 400 components,
+        its caches warmed by one step): the change is in force from the step after ``ros2 param set``
+        returns, at any real-time factor; a live run catches up the few milliseconds.
+        """
+        from ship_sim.vessel import MODELS
+
+        vessel = MODELS[self.info.model].disturbed(self.vessel, context)
+        vessel.step(0.0, vessel.initial_state(), (0.0,) * len(vessel.command_names))  # build the period map here, not mid-step
+        self._new_vessel = vessel
+
     def stats(self) -> dict:
         """Run statistics for bringup's summary (and the CPU the plant spent per step)."""
         return {"vessel": self.vessel.name, **self.protocol.summary(time.monotonic()), "setpoints_sent": self.setpoints_sent,
-                "cpu": self.cpu.summary()}
+                "seas": self.seas, "parameters": self.params.values() if self.params else None, "cpu": self.cpu.summary()}
+
+
+def sea_params(info: VesselInfo) -> tuple:
+    """The plant's run-time parameters: the seed, and the sea or yaw disturbance its model has."""
+    from ship_sim.cruise.params import WavesConfig
+    from ship_sim.ore_carrier import YawDisturbance
+    from ship_sim.vessel import MODELS
+
+    out = [params.Param("seed", "seed of the sea's (or the yaw disturbance's) random phases", kind=int, within=_Seed)]
+    if "waves" not in MODELS[info.model].unsupported:
+        out += [params.Param("waves.kind", "none, regular or irregular (ITTC spectrum)", kind=str),
+                params.Param("waves.significant_height_m", "significant wave height Hs of the irregular sea [m]", within=WavesConfig),
+                params.Param("waves.modal_period_s", "modal period T0 of the ITTC spectrum [s]", within=WavesConfig),
+                params.Param("waves.direction_deg", "wave direction relative to the bow [deg], 90: beam sea from port", within=WavesConfig),
+                params.Param("waves.amplitude_m", "amplitude of the regular wave [m]", within=WavesConfig),
+                params.Param("waves.frequency_rad_s", "frequency of the regular wave [rad/s]", within=WavesConfig)]
+    if "yaw_disturbance" not in MODELS[info.model].unsupported:
+        out += [params.Param("yaw_disturbance.std_deg_s", "standard deviation of the yaw-rate disturbance r_d (eq. 3) [deg/s]; 0: none",
+                             within=YawDisturbance),
+                params.Param("yaw_disturbance.correlation_time_s", "correlation time of r_d [s]", within=YawDisturbance)]
+    return tuple(out)
+
+
+def sea_mapping(info: VesselInfo, scenario: dict) -> dict:
+    """The plant's run-time mapping from the scenario's raw YAML (absent sections as their defaults: calm, no disturbance)."""
+    from ship_sim.vessel import MODELS
+
+    mapping: dict = {"seed": int(scenario.get("seed", 0))}
+    if "waves" not in MODELS[info.model].unsupported:
+        mapping["waves"] = {"kind": "none", "significant_height_m": 3.25, "modal_period_s": 9.7, "direction_deg": 90.0,
+                            "amplitude_m": 1.0, "frequency_rad_s": 0.3, **(scenario.get("waves") or {})}
+    if "yaw_disturbance" not in MODELS[info.model].unsupported:
+        mapping["yaw_disturbance"] = {"std_deg_s": 0.0, "correlation_time_s": 20.0, **(scenario.get("yaw_disturbance") or {})}
+    return mapping
+
+
+def context_from(mapping: dict):
+    """The vessel context of the plant's run-time mapping (a kind ``none``, a std of 0: none)."""
+    from ship_base.config import load
+    from ship_sim.cruise.params import WavesConfig
+    from ship_sim.ore_carrier import YawDisturbance
+    from ship_sim.vessel import VesselContext
+
+    waves = mapping.get("waves")
+    yaw = mapping.get("yaw_disturbance")
+    return VesselContext(
+        seed=load(_Seed, {"seed": mapping.get("seed", 0)}, "plant").seed,
+        waves=None if not waves or waves.get("kind") == "none" else load(WavesConfig, waves, "waves"),
+        yaw_disturbance=None if not yaw or not yaw.get("std_deg_s") else load(YawDisturbance, yaw, "yaw_disturbance"),
+    )
+
+
+@dataclass(frozen=True)
+class _Seed:
+    seed: int = setting("seed", lo=0, hi=2**63 - 1, expect="a non-negative integer seed")
 
 
 def plant_run(spec: RunSpec) -> PlantRun:
@@ -235,8 +323,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"plant: {exc}", file=sys.stderr)
         return 2
 
-    plant = rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers)), ros_args, done_attr="done",
-                            stats=args.stats)
+    from ship_base.config import read_yaml
+
+    sea = read_yaml(args.run)["scenario"]
+    try:
+        plant = rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers), sea=sea), ros_args,
+                                done_attr="done", stats=args.stats)
+    except ConfigError as exc:  # a parameters file with a bad value
+        print(f"plant: {exc}", file=sys.stderr)
+        return 2
     if plant is not None and plant.refused:
         print(f"plant: {plant.refused}", file=sys.stderr)
         return 2

@@ -65,6 +65,11 @@ class Scenario:
         Stabilizer design file in ``config/stabilizer``; default the vessel's.
     autopilot : str
         Autopilot settings (course reference, alarms) in ``config/autopilot``; default the vessel's.
+    parameters : tuple of str
+        Parameters files for the nodes: what ``ros2 param dump /autopilot`` writes (``/autopilot:
+        {ros__parameters: {...}}``; one per node, or several nodes in one file), handed to every
+        node as ``--params-file``; the nodes check every value as a ``ros2 param set`` of it.
+        YAML: a path or a list of paths, relative to the scenario file.
     """
 
     vessel: str = setting("vessel", expect="a vessel name from config/vessels")
@@ -79,6 +84,7 @@ class Scenario:
     yaw_disturbance: Optional[YawDisturbance] = setting("yaw_disturbance", default=None)
     waves: Optional[WavesConfig] = setting("waves", default=None)
     speed_kn: Optional[float] = setting("speed_kn", lo=0.0, hi=40.0, expect="a ship speed in kn", default=None)
+    parameters: tuple[str, ...] = setting("parameters", expect="parameters files (ros2 param dumps of the nodes)", default=())
     name: str = setting("name", default="scenario")
 
     def __post_init__(self) -> None:
@@ -92,10 +98,27 @@ class Scenario:
             raise ConfigError(f"setpoints: expected increasing time_s, found {times}")
         if len(set(self.controllers)) != len(self.controllers):
             raise ConfigError(f"controllers: expected each controller once, found {list(self.controllers)}")
+        for path in self.parameters:
+            check_parameters_file(Path(path))
 
     def vessel_context(self) -> VesselContext:
         """What this scenario adds to its vessel file."""
         return VesselContext(seed=self.seed, yaw_disturbance=self.yaw_disturbance, waves=self.waves, speed_kn=self.speed_kn)
+
+
+def check_parameters_file(path: Path) -> None:
+    """A parameters file must be YAML with ``<node>: {ros__parameters: {...}}`` entries.
+
+    Raises
+    ------
+    ConfigError
+    """
+    data = read_yaml(path)
+    if not isinstance(data, dict) or not data:
+        raise ConfigError(f"{path}: expected a ros2 parameters file (node names with ros__parameters), found {str(data)[:60]!r}")
+    for node, body in data.items():
+        if not isinstance(body, dict) or not isinstance(body.get("ros__parameters"), dict):
+            raise ConfigError(f"{path}: {node}: expected a mapping with ros__parameters, as ros2 param dump writes it")
 
 
 #: Scenario keys a scenario may leave to its vessel's bridge (:class:`ship_sim.vessel.BridgeDefaults`).
@@ -135,6 +158,10 @@ def scenario_data(name_or_path: str | Path, seed: int | None = None) -> tuple[di
     where = f"{path}:"
     data = complete(data, where)
     data.setdefault("name", path.stem)
+    if isinstance(data.get("parameters"), str):
+        data["parameters"] = [data["parameters"]]
+    if isinstance(data.get("parameters"), list):  # relative to the scenario file
+        data["parameters"] = [str((path.parent / f).resolve()) if isinstance(f, str) else f for f in data["parameters"]]
     if seed is not None:
         data["seed"] = seed
     return data, where

@@ -203,23 +203,42 @@ def _build_cruise_ship(info: VesselInfo, ctx: VesselContext, where: str) -> Vess
     return build_cruise_ship(info.params, ctx.seed, ctx.waves, name=info.name)
 
 
+def _ore_carrier_disturbed(vessel, ctx: VesselContext):
+    from dataclasses import replace
+
+    return replace(vessel, disturbance=None if ctx.yaw_disturbance is None else ctx.yaw_disturbance.realise(ctx.seed))
+
+
+def _cruise_ship_disturbed(vessel, ctx: VesselContext):
+    from dataclasses import replace
+
+    from ship_sim.cruise.waves import realise
+
+    m = vessel.model
+    return replace(vessel, waves=None if ctx.waves is None else realise(ctx.waves, m.db, m.speed, ctx.seed))
+
+
 @dataclass(frozen=True)
 class Model:
     """A vessel model by its ``model`` key: how to read its particulars, how to build it, what it can be disturbed by.
 
-    ``unsupported`` maps a :class:`VesselContext` field the model does not have to the reason.
+    ``unsupported`` maps a :class:`VesselContext` field the model does not have to the reason;
+    ``disturbed(vessel, context)`` is the same vessel in another sea or disturbance (the model kept).
     """
 
     particulars: Callable[[dict[str, Any], str, str, Optional[float]], tuple[Any, dict[str, Any]]]
     build: Callable[[VesselInfo, VesselContext, str], Vessel]
     unsupported: dict[str, str]
+    disturbed: Callable[[Vessel, VesselContext], Vessel]
 
 
 #: Vessel models by the ``model`` key of a vessel file: the one place a model is chosen by name.
 MODELS: dict[str, Model] = {
-    "nomoto_ore_carrier": Model(_ore_carrier_info, _build_ore_carrier, {"waves": "the ore carrier of paper 1 has no waves model"}),
+    "nomoto_ore_carrier": Model(_ore_carrier_info, _build_ore_carrier, {"waves": "the ore carrier of paper 1 has no waves model"},
+                                _ore_carrier_disturbed),
     "bem_cruise_ship": Model(_cruise_ship_info, _build_cruise_ship,
-                             {"yaw_disturbance": "the cruise ship is disturbed by its waves, not by a yaw_disturbance"}),
+                             {"yaw_disturbance": "the cruise ship is disturbed by its waves, not by a yaw_disturbance"},
+                             _cruise_ship_disturbed),
 }
 
 

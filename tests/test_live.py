@@ -1,0 +1,342 @@
+"""The live bridge under ``ros2`` tooling (issue 13): one live cruise bridge in sea state 5, driven from outside.
+
+``bringup.py --live --vessel cruise_ship --sea ss5`` at 20x real time takes, in order: course 045
+ordered by an outside process the way ``ros2 topic pub --once`` does it with its default wait
+(``tests/hostile_peer.py order``); the turn; then parameter changes the way ``ros2 param set``
+makes them (the nodes' ``set_parameters`` services; rclpy's parameter client, values typed as the
+command line types them: ``0`` is an integer), bad values among them; and a ``ros2 param dump`` of
+every node (``list_parameters`` + ``get_parameters``, written as the command line writes it). Each
+test asserts one thing from the MCAP log and the summary of that one run.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from ship_bridge.bag import read_messages
+from live_session import client_context
+from ship_bridge.run import LiveGraph
+from ship_msgs import convert as C
+from ship_msgs import topics as T
+
+pytestmark = pytest.mark.graph
+
+PEER = [sys.executable, str(Path(__file__).with_name("hostile_peer.py"))]
+RTF = 20.0
+DT = 0.1  # s: the cruise ship's control period
+ORDER = 45.0  # deg
+TURN = 200.0  # sim s sailed after the order before the parameters change (the turn settles in some 170 s)
+
+
+class Bridge:
+    """The test's own ROS client of the graph: sim time from /ship/state, the announced course, parameter calls."""
+
+    def __init__(self, context):
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.parameter_client import AsyncParameterClient
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        self.node = Node("bridge_user", context=context)
+        self.t = 0.0
+        self.courses: list[float] = []
+        self.node.create_subscription(JointState, T.STATE.name, self._on_state, 10)
+        self.node.create_subscription(Float64, T.SET_COURSE.name, lambda m: self.courses.append(m.data), T.SET_COURSE.qos.subscriber())
+        self.ex = SingleThreadedExecutor(context=context)
+        self.ex.add_node(self.node)
+        self.clients = {n: AsyncParameterClient(self.node, n) for n in (T.AUTOPILOT, T.STABILIZER, T.PLANT)}
+
+    def _on_state(self, m) -> None:
+        if m.header.frame_id.endswith("/base_link_frd"):
+            self.t = C.stamp_ns(m.header.stamp) * 1e-9
+
+    def until(self, cond, timeout: float, what: str) -> None:
+        import time
+
+        end = time.monotonic() + timeout
+        while not cond() and time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.02)
+        assert cond(), f"timed out waiting for {what}"
+
+    def sail(self, seconds: float) -> None:
+        """Wait ``seconds`` of sim time."""
+        end = self.t + seconds
+        self.until(lambda: self.t >= end, 10 * seconds / RTF + 10, f"{seconds} s of sim time")
+
+    def _call(self, future, what: str):
+        self.until(future.done, 10, what)
+        return future.result()
+
+    def set(self, node: str, name: str, value) -> tuple[bool, str]:
+        """``ros2 param set /node name value``: (successful, reason)."""
+        from rclpy.parameter import Parameter
+
+        client = self.clients[node]
+        self.until(lambda: client.services_are_ready(), 10, f"/{node}'s parameter services")
+        result = self._call(client.set_parameters([Parameter(name, value=value)]), f"{node} {name}").results[0]
+        return result.successful, result.reason
+
+    def dump(self, node: str) -> dict:
+        """``ros2 param dump /node``: ``{/node: {ros__parameters: {...}}}``, nested at the dots."""
+        from rclpy.parameter import parameter_value_to_python
+
+        client = self.clients[node]
+        names = list(self._call(client.list_parameters(), f"{node} list").result.names)
+        values = self._call(client.get_parameters(names), f"{node} get").values
+        body: dict = {}
+        for name, value in sorted(zip(names, values)):
+            *path, leaf = name.split(".")
+            d = body
+            for key in path:
+                d = d.setdefault(key, {})
+            d[leaf] = parameter_value_to_python(value)
+        return {f"/{node}": {"ros__parameters": body}}
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def foxglove_client(port: int, topics: list[str], n: int) -> dict:
+    """A Foxglove WebSocket client (``foxglove.sdk.v1``): the advertised channels, and ``n`` messages of each of ``topics``."""
+    import struct
+    import time
+
+    from websockets.sync.client import connect
+
+    out: dict = {"channels": {}, "messages": {t: [] for t in topics}}
+    with connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=10) as ws:
+        end = time.monotonic() + 10
+        while not all(t in out["channels"] for t in topics) and time.monotonic() < end:
+            m = ws.recv(timeout=5)
+            if isinstance(m, str) and json.loads(m)["op"] == "advertise":
+                out["channels"].update({c["topic"]: c for c in json.loads(m)["channels"]})
+        subs = {i: t for i, t in enumerate(topics)}
+        ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": i, "channelId": out["channels"][t]["id"]} for i, t in subs.items()]}))
+        while any(len(v) < n for v in out["messages"].values()) and time.monotonic() < end + 10:
+            m = ws.recv(timeout=5)
+            if isinstance(m, bytes) and m[0] == 1:  # message data: op, subscription id, log time [ns], payload
+                _, sub, log_time = struct.unpack_from("<BIQ", m, 0)
+                out["messages"][subs[sub]].append((log_time, m[13:]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    """The whole session on one graph; returns what was sent, refused and dumped, the sim times, and the run's result."""
+    tmp = tmp_path_factory.mktemp("live")
+    port = free_port()
+    graph = LiveGraph(log_dir=tmp / "logs", vessel="cruise_ship", rtf=RTF, extra=["--sea", "ss5", "--foxglove", "--foxglove-port", str(port)]).start()
+    out: dict = {"tmp": tmp, "refused": {}, "set": []}
+
+    def change(node: str, name: str, value) -> None:
+        ok, reason = bridge.set(node, name, value)
+        assert ok, f"{node} {name}={value!r} refused: {reason}"
+        out["set"].append((node, name, value, bridge.t))
+        bridge.sail(2.0)
+
+    with client_context(graph) as context:
+        bridge = Bridge(context)
+        bridge.until(lambda: bridge.t > 1.0, 60, "the graph's first second")
+        out["foxglove"] = foxglove_client(port, [T.STATE.name, T.HEADING_DEG.name], 5)
+        proc = subprocess.run([*PEER, "order", str(ORDER)], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        bridge.until(lambda: bridge.courses and bridge.courses[-1] == pytest.approx(ORDER), 10, "the order to be announced")
+        bridge.sail(TURN)  # the turn: 45 deg at 20 deg/min and the approach
+        for node, name, value in ((T.AUTOPILOT, "gains.kp", -1.0), (T.AUTOPILOT, "turn_rate.max_rate_deg_min", 1000.0),
+                                  (T.AUTOPILOT, "steering_joint", "rudder"), (T.STABILIZER, "method", "pid"),
+                                  (T.STABILIZER, "actuators", ["fin", "rudder"]), (T.PLANT, "waves.modal_period_s", 0.5),
+                                  (T.PLANT, "use_sim_time", True)):
+            out["refused"][(node, name, str(value))] = bridge.set(node, name, value)
+        change(T.STABILIZER, "enabled", False)
+        change(T.STABILIZER, "enabled", True)
+        change(T.STABILIZER, "method", "lqr")
+        change(T.PLANT, "waves.kind", "none")
+        change(T.AUTOPILOT, "turn_rate.max_rate_deg_min", 30)  # an integer, as ros2 param set sends "30"
+        change(T.AUTOPILOT, "gains.kp", 0)
+        change(T.AUTOPILOT, "gains.kd_s", 0.0)
+        out["dump"] = {k: v for n in (T.AUTOPILOT, T.STABILIZER, T.PLANT) for k, v in bridge.dump(n).items()}
+        out["result"] = graph.stop(timeout=60)
+    return out
+
+
+def _log(live) -> Path:
+    return live["result"].check().log
+
+
+def _commands(live, topic: T.Topic) -> list[tuple[float, dict[str, float]]]:
+    """``[(stamp s, {actuator: rad})]`` of the graph's own commands on ``topic``."""
+    out = []
+    for _, _, m in read_messages(_log(live), [topic.name]):
+        if m.header.frame_id.endswith("/base_link_frd"):
+            out.append((C.stamp_ns(m.header.stamp) * 1e-9, dict(zip(m.name, m.position))))
+    return out
+
+
+def _events(live) -> list[tuple[float, str, dict]]:
+    """``[(log time s, node, {changed parameter: value})]`` of /parameter_events."""
+    from rclpy.parameter import parameter_value_to_python
+
+    return [(t * 1e-9, m.node, {p.name: parameter_value_to_python(p.value) for p in m.changed_parameters})
+            for _, t, m in read_messages(_log(live), [T.PARAMETER_EVENTS.name]) if m.changed_parameters]
+
+
+def _event_time(live, node: str, name: str, value) -> float:
+    hits = [t for t, n, changed in _events(live) if n == f"/{node}" and changed.get(name) == value]
+    assert len(hits) == 1, f"expected one event of /{node} {name}={value!r}, found {hits}"
+    return hits[0]
+
+
+def test_the_run_ended_cleanly_with_no_missed_step(live):
+    summary = live["result"].check().summary
+    assert summary["child_failures"] == [] and not summary["incomplete"]
+    plant = summary["plant"]
+    assert set(plant["controller_timeouts"].values()) == {0}, plant["controller_timeouts"]
+    states = {round(t, 1) for t, _ in _commands(live, T.STABILIZER_COMMAND)}  # one stabilizer answer per state, also while it redesigned
+    assert len(states) == len(_commands(live, T.STABILIZER_COMMAND)) == plant["steps"] + 1
+
+
+def test_a_one_shot_order_with_the_default_wait_is_steered_and_the_turn_meets_paper_1(live):
+    import math
+
+    from ship_autopilot.metrics import step_metrics
+
+    summary = live["result"].check().summary
+    changes = [c for c in summary["course_changes"] if abs(c["change_deg"]) > 1e-6]
+    assert len(changes) == 1 and changes[0]["to_deg"] == pytest.approx(ORDER)  # taken once, from the log
+    t0 = changes[0]["t0_s"]
+    end = min(t for _, _, _, t in live["set"])  # the turn, up to the first parameter change
+    rows = [(C.stamp_ns(m.header.stamp) * 1e-9, m.position[2], m.velocity[2], m.position[4])
+            for _, _, m in read_messages(_log(live), [T.STATE.name]) if m.header.frame_id.endswith("/base_link_frd")]
+    t, psi, r, pod = np.array([row for row in rows if row[0] < end]).T
+    c = step_metrics(t, np.unwrap(psi), r, pod, 0.0, math.radians(ORDER), t0, 1.0, None).as_dict_deg()
+    assert c["overshoot_deg"] <= 0.5
+    assert c["settling_time_s"] <= 240.0
+    # Paper 1's 100 s rise is for its 30 deg step; at the cruise ship's 20 deg/min, 10-90 % of 45 deg (36 deg) takes
+    # some 108 s: the same mean rate of turn (100 s per 30 deg) is the criterion a 45 deg order can meet.
+    assert c["rise_time_s"] <= 100.0 * ORDER / 30.0
+
+
+def test_bad_values_are_refused_with_their_reason(live):
+    refused = live["refused"]
+    assert all(not ok for ok, _ in refused.values()), refused
+    reasons = {k[:2]: r for k, (_, r) in refused.items()}
+    assert "gains.kp" in reasons[(T.AUTOPILOT, "gains.kp")] and "Min: 0.0" in reasons[(T.AUTOPILOT, "gains.kp")]  # the descriptor's range
+    assert "500" in reasons[(T.AUTOPILOT, "turn_rate.max_rate_deg_min")]
+    assert "read-only" in reasons[(T.AUTOPILOT, "steering_joint")]
+    assert "lqr" in reasons[(T.STABILIZER, "method")] and "fwlqr" in reasons[(T.STABILIZER, "method")]
+    assert "rudder" in reasons[(T.STABILIZER, "actuators")]
+    assert "modal" in reasons[(T.PLANT, "waves.modal_period_s")]
+    assert "use_sim_time stays false" in reasons[(T.PLANT, "use_sim_time")]
+    assert not any(n == f"/{node}" and str(ch.get(name)) == value for _, n, ch in _events(live) for node, name, value in refused)
+
+
+def test_every_change_is_in_the_log(live):
+    for node, name, value, _ in live["set"]:
+        _event_time(live, node, name, value)
+
+
+def test_the_stabilizer_switched_off_and_on_within_one_control_period(live):
+    off = _event_time(live, T.STABILIZER, "enabled", False)
+    on = _event_time(live, T.STABILIZER, "enabled", True)
+    cmds = _commands(live, T.STABILIZER_COMMAND)
+    while_off = [u for t, u in cmds if off + DT <= t < on]
+    assert len(while_off) >= 15 and all(v == 0.0 for u in while_off for v in u.values())
+    after_on = [u for t, u in cmds if on + DT <= t < on + 3.0]
+    assert any(abs(v) > 1e-3 for u in after_on for v in u.values())
+
+
+def test_the_redesign_to_lqr_went_in_without_a_missed_step(live):
+    summary = live["result"].check().summary
+    assert summary["nodes"][T.STABILIZER]["redesigns"] == 1
+    assert T.STABILIZER not in summary["plant"]["controller_timeouts"] or summary["plant"]["controller_timeouts"][T.STABILIZER] == 0
+
+
+def test_a_calm_sea_from_the_next_step(live):
+    calm = _event_time(live, T.PLANT, "waves.kind", "none")
+    rows = [(t * 1e-9, m.data) for _, t, m in read_messages(_log(live), [T.WAVE_ELEVATION.name])]
+    before = [z for t, z in rows if calm - 20.0 <= t < calm]
+    after = [z for t, z in rows if t >= calm + DT]
+    assert np.std(before) > 0.1 and len(after) > 20 and all(z == 0.0 for z in after)
+    assert live["result"].summary["nodes"][T.PLANT]["seas"] == 1
+
+
+def test_autopilot_gains_take_effect_within_one_control_period(live):
+    zero = max(_event_time(live, T.AUTOPILOT, "gains.kp", 0), _event_time(live, T.AUTOPILOT, "gains.kd_s", 0.0))
+    after = [u["pod"] for t, u in _commands(live, T.RUDDER_COMMAND) if t >= zero + DT]
+    assert len(after) > 20 and all(v == 0.0 for v in after)
+    kp_zero = _event_time(live, T.AUTOPILOT, "gains.kp", 0)
+    between = [u["pod"] for t, u in _commands(live, T.RUDDER_COMMAND) if kp_zero + DT <= t < zero]
+    assert between and any(v != 0.0 for v in between)  # the D term alone still steers
+
+
+def test_a_param_dump_is_a_parameters_file_a_scenario_loads(live, tmp_path):
+    from ship_base.config import load
+    from ship_sim.scenario import Scenario, scenario_data
+
+    dump = live["dump"]
+    ap = dump[f"/{T.AUTOPILOT}"]["ros__parameters"]
+    assert ap["gains"]["kp"] == 0 and ap["turn_rate"]["max_rate_deg_min"] == 30
+    assert dump[f"/{T.STABILIZER}"]["ros__parameters"]["method"] == "lqr"
+    assert dump[f"/{T.PLANT}"]["ros__parameters"]["waves"]["kind"] == "none"
+    files = []
+    for node, body in dump.items():  # one file per node, as `ros2 param dump /node > node.yaml` writes them
+        files.append(tmp_path / f"{node.strip('/')}.yaml")
+        files[-1].write_text(yaml.safe_dump({node: body}))
+    scenario = tmp_path / "replay_the_session.yaml"
+    scenario.write_text(yaml.safe_dump({"vessel": "cruise_ship", "duration_s": 10.0, "parameters": [f.name for f in files]}))
+    mapping, where = scenario_data(scenario)
+    assert load(Scenario, mapping, where).parameters == tuple(str(f) for f in files)  # relative to the scenario file
+    json.dumps(dump)  # plain values only
+
+
+def test_the_status_line_showed_heading_course_steering_roll_fin_and_alarms(live):
+    lines = [x for x in live["result"].stdout.splitlines() if x.startswith("t=")]
+    assert lines, live["result"].stdout[-2000:]
+    last = lines[-1]
+    for word in ("heading 0", "set course 045.0 deg", "pod ", "roll ", "fin ", "alarms: "):
+        assert word in last, last
+
+
+def test_the_foxglove_live_view_advertises_the_contract_and_relays_the_graphs_messages(live):
+    from ship_bridge.bag import message_definition
+    from ship_msgs.cdr import decode_float64
+
+    fox = live["foxglove"]
+    assert set(fox["channels"]) == {t.name for t in T.TOPICS} - {T.CLOCK.name}
+    state = fox["channels"][T.STATE.name]
+    assert (state["encoding"], state["schemaName"], state["schemaEncoding"]) == ("cdr", "sensor_msgs/msg/JointState", "ros2msg")
+    assert state["schema"] == message_definition("sensor_msgs/msg/JointState")  # the log's schema: one layout for both
+    states = [C.parse_joint_state(data) for _, data in fox["messages"][T.STATE.name]]
+    assert len(states) >= 5 and all(tuple(j) == ("sway", "roll", "yaw", "fin", "pod") and f.endswith("/base_link_frd") for _, f, j in states)
+    assert [lt for lt, _ in fox["messages"][T.STATE.name]] == [ns for ns, _, _ in states]  # logged at sim time, as in the MCAP log
+    assert all(0.0 <= decode_float64(d) < 360.0 for _, d in fox["messages"][T.HEADING_DEG.name])
+
+
+def test_the_shipped_foxglove_layout_finds_every_plotted_value_in_the_log(live):
+    import math
+
+    import foxglove_layout as L
+
+    plotted = {}
+    wanted = {L.split(p)[0] for p in L.paths() if "." in p} | {T.DIAGNOSTICS.name}
+    seen: dict[str, object] = {}
+    for topic, _, m in read_messages(_log(live), sorted(wanted)):
+        seen.setdefault(topic, m)  # the first message of each topic
+    for p in L.paths():
+        if "." in p:
+            plotted[p] = L.value(p, seen[L.split(p)[0]])
+    assert all(math.isfinite(v) for v in plotted.values()), plotted
+    assert T.DIAGNOSTICS.name in seen or live["result"].summary["plant"]["alarms_raised"] == {}
