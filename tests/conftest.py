@@ -33,6 +33,21 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.ros)
 
 
+_MODULES = iter(range(1, 10_000))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def module_domain():
+    """Each test module on a domain of its own: a node a module killed by SIGKILL stays in its domain's graph
+    until its lease runs out (Fast DDS: 20 s), and the next module's one-shot order must not match its ghost."""
+    session = os.environ["ROS_DOMAIN_ID"]
+    os.environ["ROS_DOMAIN_ID"] = str(rosenv.private_domain(int(session) + next(_MODULES)))
+    try:
+        yield int(os.environ["ROS_DOMAIN_ID"])
+    finally:
+        os.environ["ROS_DOMAIN_ID"] = session
+
+
 @pytest.fixture
 def ros_context():
     """A private rclpy Context, shut down after the test."""

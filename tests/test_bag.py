@@ -285,9 +285,11 @@ def test_a_restarted_recorder_logs_its_first_messages_at_the_graphs_time_not_zer
     lt = LogTimes(lambda topic, data, t: out.append((topic, t)), graph_id="g1")
     t = 1211 * 1_000_000_000
     lt.unstamped(T.HEADING_DEG.name, cdr.encode_float64(10.0))  # before any state: the recorder does not know the time yet
+    lt.state(cdr.encode_joint_state(5, "g2/base_link_frd", ["yaw"], [0.0]))  # a stranger's state (a forgery) waits too
     lt.clock(cdr.encode_clock(t))  # the plant's /clock just before its state
     lt.state(cdr.encode_joint_state(t, "g1/base_link_frd", ["yaw"], [0.0]))
-    assert out == [(T.HEADING_DEG.name, t), (T.STATE.name, t), (T.CLOCK.name, t)]  # in the order they came
+    assert out == [(T.HEADING_DEG.name, t), (T.STATE.name, t), (T.STATE.name, t), (T.CLOCK.name, t)]  # in the order they came
+    assert lt.refused_times == 1
     alone = LogTimes(lambda topic, data, t: out.append((topic, t)))
     alone.unstamped(T.HEADING_DEG.name, cdr.encode_float64(1.0))
     alone.flush()  # no state ever came: logged at the start

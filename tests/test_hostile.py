@@ -138,11 +138,28 @@ def session(tmp_path_factory):
         watcher.until(back, 40, "the ship back on 010 under the restarted autopilot")
         watcher.spin(1.5)
         os.kill(graph.children()["recorder"], signal.SIGKILL)
-        watcher.spin(3.0)
+        watcher.until(lambda: _recording_again(tmp / "logs"), 40, "the restarted recorder's first chunk")
+        watcher.spin(1.5)
         out["heading_at_end"] = watcher.heading_deg()
         out["children"] = graph.children()
         out["result"] = graph.stop(timeout=60)
     return out
+
+
+def _recording_again(logs: Path) -> bool:
+    """The restarted recorder's file holds a finished chunk (it starts in seconds: the graph must not stop before)."""
+    import warnings
+
+    from ship_bridge.bag import LogError, TruncatedLogWarning
+
+    for f in logs.glob("*/*_1.mcap"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", TruncatedLogWarning)
+            try:
+                return scan_log(f).start is not None
+            except LogError:
+                return False
+    return False
 
 
 def _log(session) -> Path:

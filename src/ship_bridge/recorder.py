@@ -101,8 +101,8 @@ class LogTimes:
     def state(self, cdr: bytes) -> None:
         ns = self._own_stamp(cdr)
         if ns is None or not self.timeline.check(ns).accepted:  # not the graph's, or an outlier (a forged stamp)
-            self.refused_times += 1
-            self.write(T.STATE.name, cdr, self.clock_ns)
+            if not self._hold(self._refused_state, cdr):
+                self._refused_state(cdr)
             return
         for stamp in sorted(t for t in self._ahead if t < ns):  # never matched by a state: not the plant's
             self._foreign_clock(self._ahead.pop(stamp))
@@ -114,6 +114,10 @@ class LogTimes:
             self._replay_early()
         self.write(T.STATE.name, cdr, ns)
         self.write(T.CLOCK.name, encode_clock(ns), ns)  # the plant's /clock of this step (see the module docstring)
+
+    def _refused_state(self, cdr: bytes) -> None:
+        self.refused_times += 1
+        self.write(T.STATE.name, cdr, self.clock_ns)
 
     def _replay_early(self) -> None:
         early, self._early = self._early, []
