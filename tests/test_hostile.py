@@ -119,7 +119,7 @@ def session(tmp_path_factory):
         before = rss()
         out["flood"] = peer("flood", FLOOD, 10.0)
         out["rss_growth_kib"] = {r: v - before[r] for r, v in rss().items()}
-        watcher.spin(1.0)
+        watcher.spin(3.0)  # the flood's backlog drained: the point below is the second graph, not discovery under a flood
         # a second graph on the same domain is refused
         second = subprocess.Popen([sys.executable, "-m", "ship_bridge.bringup", "--log-dir", str(tmp / "second")], stdout=subprocess.PIPE,
                                   stderr=subprocess.PIPE, text=True)
@@ -284,7 +284,7 @@ def test_a_second_graph_on_the_same_domain_is_refused(session):
     code, err = session["second"]
     lines = [line for line in err.strip().splitlines() if "already holds a running ship-bridge graph" in line]
     assert code == 2 and lines and "Traceback" not in err, err
-    assert "ROS_DOMAIN_ID=" in lines[0] or "plant:" in lines[0]
+    assert "ROS_DOMAIN_ID=" in lines[0] or "[plant]" in lines[0], lines[0]
     assert not any((session["tmp"] / "second").glob("*/*.mcap"))  # nothing left of the refused run
 
 

@@ -1,7 +1,7 @@
 """A live view of the graph in Foxglove: the contract's topics on a Foxglove WebSocket server on localhost.
 
-``bringup.py --live --foxglove`` serves every topic of the contract (but ``/clock``) through the
-Foxglove SDK's WebSocket server (``ws://127.0.0.1:8765`` by default). Messages go out as they are on
+``bringup.py --live --foxglove`` serves every topic of the contract but ``/clock`` and the orders
+(``/bridge/course_setpoint``) through the Foxglove SDK's WebSocket server (``ws://127.0.0.1:8765`` by default). Messages go out as they are on
 the wire, CDR with the same ``ros2msg`` schemas the recorder writes into the MCAP log, and stamped
 with the graph's sim time as the log is: the layout shipped in ``config/foxglove/ship_bridge.json``
 shows a live graph and any log alike. In Foxglove: *Open connection* -> *Foxglove WebSocket*, the
@@ -44,8 +44,10 @@ class FoxgloveView:
         self.relayed = 0
         self._channels: dict[str, Any] = {}
         for topic in T.TOPICS:
-            if topic is T.CLOCK:
-                continue  # the sim time is in every stamp; /clock would only double the traffic
+            if topic is T.CLOCK or topic is T.COURSE_SETPOINT:
+                # /clock: the sim time is in every stamp. Orders: a `ros2 topic pub --once` publishes to its first
+                # matched reader only, and that must be a node of the graph; the course steered is /autopilot/set_course.
+                continue
             schema = foxglove.Schema(name=topic.type_name, encoding="ros2msg", data=message_definition(topic.type_name).encode())
             self._channels[topic.name] = foxglove.Channel(topic.name, schema=schema, message_encoding="cdr", context=self._context)
             node.create_subscription(topic.msg_class, topic.name, self._relay(topic), topic.qos.recorder(), raw=True)
