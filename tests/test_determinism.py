@@ -22,8 +22,8 @@ pytestmark = pytest.mark.graph
 DURATION = 20.0
 
 
-def _run(tmp: Path, scenario: Path, tag: str) -> Path:
-    s = run_scenario(scenario, log_dir=tmp / tag, timeout=120).check().summary
+def _run(tmp: Path, scenario: Path, tag: str, domain_id: int) -> Path:
+    s = run_scenario(scenario, log_dir=tmp / tag, timeout=120, domain_id=domain_id).check().summary
     # a timeout holds the last command and would legitimately change the run: rule it out first
     assert s["plant"]["controller_timeouts"] == {"autopilot": 0} and s["plant"]["rejected_commands"] == 0
     return Path(s["log"])
@@ -37,7 +37,7 @@ def _per_topic(log: Path) -> dict[str, list[tuple[int, bytes]]]:
     return dict(out)
 
 
-def test_two_runs_with_one_seed_give_identical_logs(tmp_path):
+def test_two_runs_with_one_seed_give_identical_logs(tmp_path, module_domain):
     scenario = tmp_path / "determinism.yaml"
     scenario.write_text(textwrap.dedent(f"""
         vessel: ore_carrier
@@ -50,7 +50,15 @@ def test_two_runs_with_one_seed_give_identical_logs(tmp_path):
           - {{time_s: 14.0, course_deg: 20.0}}
         yaw_disturbance: {{std_deg_s: 0.1, correlation_time_s: 5.0}}
     """))
-    a, b = (_per_topic(_run(tmp_path, scenario, tag)) for tag in ("first", "second"))
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ship_msgs.rosenv import private_domain
+
+    # the two runs at once, on two domains: lockstep makes the log independent of what else the CPUs do
+    domains = (module_domain, private_domain(module_domain + 50))
+    with ThreadPoolExecutor(2) as pool:
+        logs = list(pool.map(lambda tag, d: _run(tmp_path, scenario, tag, d), ("first", "second"), domains))
+    a, b = (_per_topic(log) for log in logs)
     steps = int(DURATION / 0.1) + 1
     for topic in (T.CLOCK, T.STATE, T.RUDDER_COMMAND):
         assert len(a[topic.name]) == steps, topic.name

@@ -143,18 +143,32 @@ def test_ctrl_c_mid_run_leaves_a_complete_log_and_nothing_behind(tmp_path, ros_c
         (["--log-dir", "/proc/no_such_place"], None, "--log-dir /proc/no_such_place: cannot create the run directory there"),
     ],
 )
-def test_bad_config_gives_one_clear_line_and_exit_2(tmp_path, args, body, expected):
+def test_bad_config_is_refused_with_what_was_expected_and_found(tmp_path, args, body, expected):
+    """Bringup's checks, in-process: the plan of a run refuses it before a node starts, with one clear message."""
+    import re
+
+    from ship_base.config import ConfigError
+    from ship_bridge.bringup import arguments, plan
+
     path = tmp_path / "bad.yaml"
     bad = tmp_path / "bad_settings.yaml"
     bad.write_text("off_heading_limit_deg: 90.0\n")  # beyond 30: refused as an autopilot setting, and not a stabilizer design
     if body is not None:
         path.write_text(body.replace("{bad}", str(bad)))
     log_dir = [] if "--log-dir" in args else ["--log-dir", str(tmp_path)]
-    proc = subprocess.run([*BRINGUP, *[a.format(path=path) for a in args], *log_dir], capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr
+    with pytest.raises(ConfigError, match=re.escape(expected)) as info:
+        plan(arguments().parse_args([*[a.format(path=path) for a in args], *log_dir]))
+    assert "\n" not in str(info.value)
+
+
+def test_bad_config_gives_one_clear_line_and_exit_2(tmp_path):
+    """The same refusal from the command line: exit 2, one line on stderr, no traceback."""
+    path = tmp_path / "bad.yaml"
+    path.write_text("vessel: ore_carrier\nduration_s: 10\nsped: 3\n")
+    proc = subprocess.run([*BRINGUP, "--scenario", str(path), "--log-dir", str(tmp_path)], capture_output=True, text=True, timeout=60)
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and expected in lines[0], proc.stderr
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and "unknown key 'sped'" in lines[0], proc.stderr
 
 
 def test_bad_flag_is_argparse_usage_and_exit_2(tmp_path):

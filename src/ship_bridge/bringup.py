@@ -474,7 +474,8 @@ def _read_stats(log_dir: Path) -> dict[str, Any]:
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def arguments() -> argparse.ArgumentParser:
+    """Bringup's command line (``plan(arguments().parse_args(argv))`` checks a run without starting it)."""
     parser = argparse.ArgumentParser(
         prog="bringup.py",
         description="Start the ship-bridge node graph (plant, controllers, recorder) and record an MCAP log.",
@@ -501,7 +502,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     sea.add_argument("--speed-kn", type=float, help="ship speed [kn] where the model is speed dependent (the cruise ship)")
     sea.add_argument("--params", type=Path, action="append", help="a parameters file for the nodes (a ros2 param dump of one or more), "
                      "as a scenario's parameters: (repeat for several)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = arguments().parse_args(argv)
 
     signals = Signals()
     signals.install()
