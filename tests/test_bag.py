@@ -318,3 +318,17 @@ def test_an_announcement_is_logged_at_its_setpoints_step_even_when_the_next_stat
     lt.announcement(cdr.encode_float64(30.0))  # a re-announcement two states later is logged when it came
     lt.announcement(cdr.encode_float64(45.0))  # and so is a course nobody ordered on the setpoint topic
     assert [t for topic, t in out if topic == T.SET_COURSE.name][-2:] == [2 * step, 2 * step]
+
+
+def test_the_recorder_keeps_parameter_changes_and_drops_the_nodes_declarations():
+    """A node's declarations at start depend on when the recorder matched: logging them would break determinism."""
+    from rcl_interfaces.msg import Parameter, ParameterEvent
+    from rclpy.serialization import serialize_message
+
+    from ship_bridge.recorder import is_parameter_change
+
+    declared = ParameterEvent(node="/autopilot", new_parameters=[Parameter(name="gains.kp")])
+    changed = ParameterEvent(node="/autopilot", changed_parameters=[Parameter(name="gains.kp")])
+    assert not is_parameter_change(serialize_message(declared))
+    assert is_parameter_change(serialize_message(changed))
+    assert is_parameter_change(b"\x00\x01\x00\x00garbage")  # unreadable bytes are evidence: kept

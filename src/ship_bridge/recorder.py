@@ -48,6 +48,23 @@ MAX_LAG_NS = 60 * NS
 MAX_LEAD_NS = NS
 
 
+def is_parameter_change(cdr: bytes) -> bool:
+    """A ``/parameter_events`` message that changes or deletes a parameter (a ``ros2 param set``).
+
+    A node's declarations at its start (``new_parameters`` only) are not changes, and whether the
+    recorder hears them depends on how soon its reader matched: logged, they would make two runs
+    with one seed differ. Bytes that do not parse are logged (they are evidence).
+    """
+    from rcl_interfaces.msg import ParameterEvent
+    from rclpy.serialization import deserialize_message
+
+    try:
+        event = deserialize_message(cdr, ParameterEvent)
+    except Exception:  # noqa: BLE001 - any failure of the C deserialiser: keep the bytes
+        return True
+    return bool(event.changed_parameters or event.deleted_parameters)
+
+
 def stamp_and_frame(cdr: bytes) -> tuple[int, int, bytes]:
     """``(sec, nanosec, frame_id bytes)`` at the start of a little-endian CDR payload with a header.
 
@@ -277,6 +294,8 @@ class RecorderNode:
                 handler = self.times.setpoint
             elif topic is T.SET_COURSE:
                 handler = self.times.announcement
+            elif topic is T.PARAMETER_EVENTS:
+                handler = lambda cdr, t=topic.name: is_parameter_change(cdr) and self.times.unstamped(t, cdr)  # noqa: E731
             elif topic.type_name in HEADER_FIRST:
                 handler = lambda cdr, t=topic.name: self.times.stamped(t, cdr)  # noqa: E731
             else:

@@ -212,7 +212,8 @@ DIAGNOSTICS = Topic(
 
 PARAMETER_EVENTS = Topic(
     "/parameter_events", "rcl_interfaces/msg/ParameterEvent", "every node (rclpy)", (RECORDER,),
-    "every run-time parameter change (ros2 param set): node, new and changed parameters, stamped in wall time",
+    "every run-time parameter change (ros2 param set): node, changed parameters, stamped in wall time (the nodes' "
+    "declarations at start are not recorded)",
     "", "on every change", Qos(depth=1000, durability=Durability.VOLATILE),
 )
 
