@@ -249,10 +249,16 @@ def test_every_injected_message_is_in_the_log(session):
     # the one-shot order may have reached the autopilot alone (it publishes as soon as one reader has matched):
     # then /autopilot/set_course, not /bridge/course_setpoint, holds it; every other setpoint was sent to all readers
     assert setpoints - (FUZZ_SETPOINTS + FLOOD + console + relayed) in (0, session["order"]["setpoints"])
-    clocks = sum(1 for _ in read_raw(first, [T.CLOCK.name]))
-    own_states = sum(1 for m in read_raw(first, [T.STATE.name]) if C.parse_joint_state(m.data)[1] == frame)
-    forged = session["states"]["forged_states"]  # has the graph's frame, logged as received
-    assert clocks - (own_states - forged) == session["clock"]["clocks"]  # the plant's /clock per state, and every bad one
+    from collections import Counter
+
+    clocks = Counter(m.log_time for m in read_raw(first, [T.CLOCK.name]))
+    own = [(m.log_time, C.parse_joint_state(m.data)) for m in read_raw(first, [T.STATE.name])]
+    plant = [t for t, (stamp, f, _) in own if f == frame and t == stamp]  # a forged state with the graph's frame: not at its stamp
+    assert len(own) - len(plant) >= session["states"]["forged_states"]
+    # the kill may fall between the last state and its /clock (two writes; the chunk with the second never finished)
+    unclocked = [t for t in plant if clocks[t] == 0]
+    assert unclocked in ([], plant[-1:]), unclocked
+    assert clocks.total() - (len(plant) - len(unclocked)) == session["clock"]["clocks"]  # the plant's /clock per state, and every bad one
 
 
 def test_the_last_good_course_is_steered(session):
