@@ -242,3 +242,19 @@ def test_ctrl_c_before_the_graph_starts_exits_0_with_one_line(tmp_path):
     assert proc.returncode == 0 and "Traceback" not in err, err
     assert "stopped by SIGINT" in out
     assert not list((tmp_path / "logs").glob("*/*.mcap")) if (tmp_path / "logs").exists() else True
+
+
+@pytest.mark.parametrize("flags, waves", [
+    (["--vessel", "cruise_ship"], {"kind": "irregular", "significant_height_m": 3.25, "modal_period_s": 9.7, "direction_deg": 90.0}),
+    (["--vessel", "cruise_ship", "--sea", "calm"], None),
+    (["--vessel", "cruise_ship", "--hs", "4"], {"kind": "irregular", "significant_height_m": 4.0, "modal_period_s": 9.7, "direction_deg": 90.0}),
+    (["--vessel", "ore_carrier"], None),
+])
+def test_a_live_run_sails_in_its_vessels_sea_unless_the_flags_say_otherwise(tmp_path, flags, waves):
+    """make live: the cruise ship in paper 2's sea state 5 (its vessel file's bridge: live_sea), the ore carrier in calm water."""
+    import yaml
+
+    from ship_bridge.bringup import arguments, plan
+
+    p = plan(arguments().parse_args(["--live", *flags, "--log-dir", str(tmp_path)]))
+    assert yaml.safe_load(p.run_file.read_text())["scenario"].get("waves") == waves

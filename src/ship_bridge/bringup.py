@@ -34,6 +34,7 @@ from ship_base.config import ConfigError
 from ship_base.units import wrap_to_pi
 from ship_msgs import rosenv
 from ship_msgs import topics as T
+from ship_sim.vessel import SEA_STATES
 
 STOP_TIMEOUT = 5.0  # wall s a child gets to exit after SIGINT before SIGKILL
 STARTUP_FAILURE = 2  # exit code of a node that cannot start (bad configuration)
@@ -370,14 +371,13 @@ def graph_identity(mapping: dict, lockstep: bool) -> str:
     return "g" + hashlib.sha256(json.dumps(mapping, sort_keys=True, default=str).encode()).hexdigest()[:8]
 
 
-#: Sea states by their WMO code: significant height [m] and most probable modal period [s] (ITTC; paper 2's SS5).
-SEA_STATES = {"ss3": (0.88, 7.5), "ss4": (1.88, 8.8), "ss5": (3.25, 9.7), "ss6": (5.0, 12.4), "ss7": (7.5, 15.0)}
-
-
-def sea_from_flags(args: argparse.Namespace) -> Optional[dict]:
-    """The ``waves`` mapping the sea flags ask for (None: leave the scenario's; kind ``none``: calm)."""
+def sea_from_flags(args: argparse.Namespace, default: Optional[str] = None) -> Optional[dict]:
+    """The ``waves`` mapping the sea flags ask for, else the ``default`` sea's (None: leave the scenario's; kind
+    ``none``: calm)."""
     if args.sea is None and args.hs is None and args.t0 is None:
-        return None
+        if default is None:
+            return None
+        args = argparse.Namespace(**{**vars(args), "sea": default})
     if args.sea == "calm":
         if args.hs is not None or args.t0 is not None:
             raise ConfigError("--sea calm: expected no --hs or --t0 with a calm sea")
@@ -424,7 +424,7 @@ def plan(args: argparse.Namespace) -> Plan:
         mapping["gains"] = args.gains
     if args.speed_kn is not None:
         mapping["speed_kn"] = args.speed_kn
-    sea = sea_from_flags(args)
+    sea = sea_from_flags(args, None if args.scenario else vessel_info(args.vessel).bridge.live_sea)
     if sea is not None:
         mapping["waves"] = sea
         if sea["kind"] == "none":

@@ -69,6 +69,11 @@ class Vessel(Protocol):
         """Position and velocity of each joint in ``joint_names`` [SI]; ``u``: the commands in force (actuator rates)."""
 
 
+#: Sea states by their WMO code: significant height [m] and most probable modal period [s] (ITTC; paper 2's SS5).
+SEA_STATES = {"ss3": (0.88, 7.5), "ss4": (1.88, 8.8), "ss5": (3.25, 9.7), "ss6": (5.0, 12.4), "ss7": (7.5, 15.0)}
+SeaName = Literal[("calm", *SEA_STATES)]  # type: ignore[valid-type]
+
+
 @dataclass(frozen=True)
 class BridgeDefaults:
     """The bridge a vessel sails with (vessel file, block ``bridge``), unless a scenario says otherwise.
@@ -83,12 +88,16 @@ class BridgeDefaults:
         Autopilot settings in ``config/autopilot``.
     stabilizer : str
         Stabilizer design in ``config/stabilizer``.
+    live_sea : str
+        The sea of a live run of this vessel without sea flags: ``calm`` or a sea state ``ss3`` .. ``ss7``
+        (beam seas; a scenario names its own sea).
     """
 
     controllers: tuple[ControllerName, ...] = setting("controllers", default=(T.AUTOPILOT,))
     gains: str = setting("gains", expect="a gains name from config/gains", default="default")
     autopilot: str = setting("autopilot", expect="a settings name from config/autopilot", default="default")
     stabilizer: str = setting("stabilizer", expect="a design name from config/stabilizer", default="default")
+    live_sea: SeaName = setting("live_sea", expect="calm or a sea state ss3..ss7", default="calm")
 
     def __post_init__(self) -> None:
         resolve(self.gains, "gains")
