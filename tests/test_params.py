@@ -92,8 +92,11 @@ def test_autopilot_parameters_are_described_with_units_and_ranges(autopilot):
 
 @pytest.mark.ros
 def test_autopilot_gains_and_turn_rate_change_at_once(autopilot):
+    from rclpy.parameter import Parameter
+
     assert _set(autopilot.node, "gains.kp", 0) == (True, "")  # ros2 param set sends "0" as an integer
     assert autopilot.core.gains.kp == 0.0 and autopilot.core.gains.kd == 60.0
+    assert autopilot.node.get_parameter("gains.kp").type_ is Parameter.Type.DOUBLE  # still a double for describe and dump
     assert _set(autopilot.node, "turn_rate.max_rate_deg_min", 0.0) == (True, "")  # 0: stepped, as in paper 1
     assert autopilot.core.config.turn_rate is None
     ok, reason = _set(autopilot.node, "turn_rate.max_rate_deg_min", 2.0)
@@ -116,6 +119,7 @@ def _context_with_file(tmp_path, body: dict):
 @pytest.mark.ros
 def test_a_parameters_file_sets_the_autopilot_before_its_first_state(tmp_path):
     import rclpy
+    from rclpy.parameter import Parameter
 
     from ship_autopilot.core import settings_mapping
     from ship_autopilot.node import AutopilotNode, load_autopilot
@@ -125,6 +129,7 @@ def test_a_parameters_file_sets_the_autopilot_before_its_first_state(tmp_path):
         core, _ = load_autopilot("cruise_pod", "cruise", math.radians(35), 0.1, 1.0)
         ap = AutopilotNode(core, "pod", GRAPH, settings=settings_mapping("cruise_pod", "cruise"), context=ctx)
         assert ap.core.gains.kp == 4.0 and ap.node.get_parameter("gains.kp").value == 4
+        assert ap.node.get_parameter("gains.kp").type_ is Parameter.Type.DOUBLE  # the file's `4` is the double 4.0
         assert ap.node.get_parameter("graph_id").value == GRAPH  # a dump of another run does not rename this graph
         ap.node.destroy_node()
     finally:

@@ -7,7 +7,8 @@ is a file a scenario can load (``parameters:``, handed to every node as ``--para
 ``ros2 param describe`` says what each one means. A change is merged into the node's raw YAML
 mapping and loaded into the configuration dataclass; a value the loader refuses is refused with
 its message, which ``ros2 param set`` prints after "Setting parameter failed:". Numbers take
-integers as well as floats (``ros2 param set /autopilot gains.kp 15``). Every change is on
+integers as well as floats (``ros2 param set /autopilot gains.kp 15``) and stay doubles (``ros2 param
+describe`` and ``ros2 param dump`` say ``15.0``). Every change is on
 ``/parameter_events``, which the recorder logs.
 """
 
@@ -146,6 +147,7 @@ def declare(node, params: ParamSet) -> None:
     """
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
     from rclpy.exceptions import ParameterException
+    from rclpy.parameter import Parameter
 
     from ship_msgs.rosenv import parameter_guard
 
@@ -167,6 +169,9 @@ def declare(node, params: ParamSet) -> None:
             value = node.declare_parameter(p.name, default, descriptor, ignore_override=p.read_only).value
         except ParameterException as exc:  # a parameters file's value outside the descriptor's range
             raise ConfigError(f"parameters file: {exc}") from None
+        if p.kind is float and isinstance(value, int) and not isinstance(value, bool):  # a file's `30` for 30.0
+            value = float(value)
+            node.set_parameters([Parameter(p.name, Parameter.Type.DOUBLE, value)])
         if value != default and not p.read_only:
             overrides[p.name] = value  # from a parameters file
     if overrides:
@@ -174,6 +179,14 @@ def declare(node, params: ParamSet) -> None:
         if reason:
             raise ConfigError(f"parameters file: {reason}")
 
+    floats = {p.name for p in params.params if p.kind is float}
+
+    def as_declared(changes: list) -> list:
+        # ros2 param set sends "30" as an integer: a number parameter stays a double (describe, dump)
+        return [Parameter(c.name, Parameter.Type.DOUBLE, float(c.value)) if c.name in floats and c.type_ is Parameter.Type.INTEGER else c
+                for c in changes]
+
+    node.add_pre_set_parameters_callback(as_declared)
     node.add_on_set_parameters_callback(parameter_guard(lambda changes: params.change({c.name: c.value for c in changes})))
 
 
