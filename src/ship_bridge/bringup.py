@@ -372,17 +372,18 @@ def graph_identity(mapping: dict, lockstep: bool) -> str:
 
 
 def sea_from_flags(args: argparse.Namespace, default: Optional[str] = None) -> Optional[dict]:
-    """The ``waves`` mapping the sea flags ask for, else the ``default`` sea's (None: leave the scenario's; kind
-    ``none``: calm)."""
-    if args.sea is None and args.hs is None and args.t0 is None:
+    """The ``waves`` mapping the sea flags ask for; without any, the ``default`` sea's (a live vessel's
+    ``live_sea``), else None (leave the scenario's). Kind ``none`` is a calm sea."""
+    sea = args.sea
+    if sea is None and args.hs is None and args.t0 is None:
         if default is None:
             return None
-        args = argparse.Namespace(**{**vars(args), "sea": default})
-    if args.sea == "calm":
+        sea = default
+    if sea == "calm":
         if args.hs is not None or args.t0 is not None:
             raise ConfigError("--sea calm: expected no --hs or --t0 with a calm sea")
         return {"kind": "none"}
-    hs, t0 = SEA_STATES.get(args.sea or "ss5")
+    hs, t0 = SEA_STATES[sea or "ss5"]
     return {"kind": "irregular", "significant_height_m": hs if args.hs is None else args.hs,
             "modal_period_s": t0 if args.t0 is None else args.t0, "direction_deg": args.wave_direction}
 

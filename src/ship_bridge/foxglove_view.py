@@ -1,8 +1,8 @@
 """A live view of the graph in Foxglove: the contract's topics on a Foxglove WebSocket server on localhost.
 
 ``bringup.py --live --foxglove`` serves every topic of the contract but ``/clock`` and the orders
-(``/bridge/course_setpoint``) through the Foxglove SDK's WebSocket server (``ws://127.0.0.1:8765`` by default). Messages go out as they are on
-the wire, CDR with the same ``ros2msg`` schemas the recorder writes into the MCAP log, and stamped
+(``/bridge/course_setpoint``) through the Foxglove SDK's WebSocket server (``ws://127.0.0.1:8765`` by
+default). Messages go out as they are on the wire, CDR with the same ``ros2msg`` schemas the recorder writes into the MCAP log, and stamped
 with the graph's sim time as the log is: the layout shipped in ``config/foxglove/ship_bridge.json``
 shows a live graph and any log alike. In Foxglove: *Open connection* -> *Foxglove WebSocket*, the
 URL bringup prints; then *Import layout*.

@@ -295,7 +295,7 @@ class RecorderNode:
             elif topic is T.SET_COURSE:
                 handler = self.times.announcement
             elif topic is T.PARAMETER_EVENTS:
-                handler = lambda cdr, t=topic.name: is_parameter_change(cdr) and self.times.unstamped(t, cdr)  # noqa: E731
+                handler = self._parameter_event
             elif topic.type_name in HEADER_FIRST:
                 handler = lambda cdr, t=topic.name: self.times.stamped(t, cdr)  # noqa: E731
             else:
@@ -315,6 +315,10 @@ class RecorderNode:
             handler(cdr)
 
         return on_message
+
+    def _parameter_event(self, cdr: bytes) -> None:
+        if is_parameter_change(cdr):
+            self.times.unstamped(T.PARAMETER_EVENTS.name, cdr)
 
     def _with_relay(self, handler):
         def on_setpoint(cdr: bytes) -> None:
