@@ -189,11 +189,26 @@ def test_ordering_checks_can_fail():
     rows = [dict(speed_kn=s, actuators=a, reduction_pct=v) for s, a, v in
             [(23.0, "fin", 90.0), (23.0, "pod", 89.0), (23.0, "fin+pod", 94.0), (7.0, "fin", 20.0), (7.0, "pod", 17.0), (7.0, "fin+pod", 31.0)]]
     assert rp.regular_orderings(rows) == {"23kn_finpod_fin_pod": True, "7kn_finpod_pod_fin": False}
-    pods = [dict(fixed_max_pod_rate_deg_s=r, fixed_reduction_pct=v) for r, v in [(12.0, 30.0), (3.0, 25.0), (0.7, 2.0)]]
-    assert rp.pod_rate_orderings(pods) == dict(rises_with_rate=True, slowest_makes_roll_worse=False, slowest_rate_deg_s=0.7)
-    pods[1] = dict(fixed_max_pod_rate_deg_s=3.0, fixed_reduction_pct=35.0)
-    pods[2] = dict(fixed_max_pod_rate_deg_s=0.7, fixed_reduction_pct=-5.0)
-    assert rp.pod_rate_orderings(pods) == dict(rises_with_rate=False, slowest_makes_roll_worse=True, slowest_rate_deg_s=0.7)
+
+
+def _pod_row(omega_d, rate, per_seed):
+    return dict(omega_d_rad_s=omega_d, fixed_max_pod_rate_deg_s=rate, fixed_reduction_pct=float(np.mean(per_seed)),
+                fixed_reduction_per_seed_pct=per_seed)
+
+
+def test_table5_verdicts_are_decided_on_the_papers_pods_and_beyond_the_spread():
+    seeds = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    rows = [_pod_row(3.0, 12.0, list(30 + seeds)), _pod_row(2.0, 8.0, list(25 + seeds)), _pod_row(0.8, 3.0, list(20 + seeds)),
+            _pod_row(0.4, 1.6, list(9 + seeds)), _pod_row(0.2, 0.7, list(-7 + seeds))]
+    assert rp.pod_rate_orderings(rows) == dict(rises_with_rate=True, slowest_makes_roll_worse=False, slowest_rate_deg_s=1.6,
+                                               extra_slowest_makes_roll_worse=True, extra_slowest_rate_deg_s=0.7)
+    rows[3] = _pod_row(0.4, 1.6, list(-1.0 + 3 * seeds))  # -1 % with a spread of 5: decides nothing
+    assert rp.pod_rate_orderings(rows)["slowest_makes_roll_worse"] is None
+    rows[3] = _pod_row(0.4, 1.6, list(-9.0 + seeds))  # the paper's own slowest pod, clearly worse
+    assert rp.pod_rate_orderings(rows[:4])["slowest_makes_roll_worse"] is True and "extra_slowest_rate_deg_s" not in rp.pod_rate_orderings(rows[:4])
+    rows[:3] = [_pod_row(3.0, 1.4, list(-11 + seeds)), _pod_row(2.0, 3.0, list(8 + seeds)), _pod_row(0.8, 7.7, list(25 + seeds))]
+    rows[3] = _pod_row(0.4, 11.6, list(31 + seeds))  # the paper's own numbers: rises with rate, the slowest worse
+    assert rp.pod_rate_orderings(rows[:4]) == dict(rises_with_rate=True, slowest_makes_roll_worse=True, slowest_rate_deg_s=1.4)
 
 
 def test_seeds_must_be_positive():

@@ -334,12 +334,27 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tupl
     return rows, traces
 
 
+def makes_roll_worse(per_seed_pct: Sequence[float]) -> Optional[bool]:
+    """True if the mean reduction over the seeds is below zero by more than two standard errors, False if above
+    zero by as much, None if the difference lies inside the spread (it decides nothing)."""
+    red = np.asarray(per_seed_pct, dtype=float)
+    mean, se = float(red.mean()), float(red.std(ddof=1) / math.sqrt(red.size)) if red.size > 1 else math.inf
+    return True if mean + 2 * se < 0 else False if mean - 2 * se > 0 else None
+
+
 def pod_rate_orderings(rows: list[dict]) -> dict:
-    """Table 5's claims on the fixed design: reduction rises with pod rate; the slowest pod makes roll worse."""
-    by_rate = sorted(rows, key=lambda r: r["fixed_max_pod_rate_deg_s"])
-    red = [r["fixed_reduction_pct"] for r in by_rate]
-    return dict(rises_with_rate=bool(np.all(np.diff(red) > 0)), slowest_makes_roll_worse=bool(red[0] < 0.0),
-                slowest_rate_deg_s=by_rate[0]["fixed_max_pod_rate_deg_s"])
+    """Table 5's claims on the fixed design, decided on the paper's four pods only: the reduction rises with the
+    pod's rate; the slowest pod makes roll worse (:func:`makes_roll_worse`). The slowest of the extra pods
+    (no paper value) is reported beside, as an extra."""
+    paper = sorted((r for r in rows if r["omega_d_rad_s"] in PAPER_TABLE5), key=lambda r: r["fixed_max_pod_rate_deg_s"])
+    extra = sorted((r for r in rows if r["omega_d_rad_s"] not in PAPER_TABLE5), key=lambda r: r["fixed_max_pod_rate_deg_s"])
+    out = dict(rises_with_rate=bool(np.all(np.diff([r["fixed_reduction_pct"] for r in paper]) > 0)),
+               slowest_makes_roll_worse=makes_roll_worse(paper[0]["fixed_reduction_per_seed_pct"]),
+               slowest_rate_deg_s=paper[0]["fixed_max_pod_rate_deg_s"])
+    if extra:
+        out.update(extra_slowest_makes_roll_worse=makes_roll_worse(extra[0]["fixed_reduction_per_seed_pct"]),
+                   extra_slowest_rate_deg_s=extra[0]["fixed_max_pod_rate_deg_s"])
+    return out
 
 
 def design_timing(base: StabilizerConfig, repeats: int = 5) -> dict:
@@ -514,7 +529,8 @@ def print_report(summary: dict) -> None:
             redesigned = f"{r['redesigned_reduction_pct']:.1f} +- {r['redesigned_reduction_sd_pct']:.1f}"
             print(f"{r['omega_d_rad_s']:9.1f} {r['fixed_max_pod_rate_deg_s']:11.2f} {fixed:>14} {_num(r['fixed_expected_pct'], 9, 1)} "
                   f"{r['fixed_max_real_pole_per_s']:+9.4f} {redesigned:>14} {_num(r['paper_max_rate'], 11)} {_num(r['paper_pct'], 8)}")
-    print("\nOrderings claimed by the paper, in our numbers:")
+    print("\nOrderings claimed by the paper, in our numbers (decided on the paper's cases; None: inside two standard")
+    print("errors of the seeds, decides nothing; extra_*: pods slower than the paper's, no paper value):")
     for name, value in summary.get("orderings", {}).items():
         print(f"  {name}: {value}")
 
