@@ -156,13 +156,22 @@ def roll_spectrum_peak(ship, hs: float, t0: float) -> float:
     return float(w[np.argmax(s)])
 
 
+def rao_reduction(ship, controller, frequency: float) -> float:
+    """Steady-state roll reduction of the linear closed loop in regular beam waves of ``frequency`` [rad/s] [%]
+    (:func:`roll_stabilizer.analysis.closed_loop_rao`; no saturation)."""
+    from roll_stabilizer.analysis import closed_loop_rao
+
+    at = np.array([frequency])
+    h_off = abs(closed_loop_rao(ship.model, None, at, BEAM)[0, 1])
+    return reduction(abs(closed_loop_rao(ship.model, controller, at, BEAM)[0, 1]), h_off)
+
+
 def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
     """Table 3: LQR, 1 m beam waves at 0.3 rad/s, 23 and 7 kn, fin / pod / fin + pod.
 
     ``expected_pct`` is the steady-state reduction of the linear closed loop at 0.3 rad/s
-    (:func:`roll_stabilizer.analysis.closed_loop_rao`; no saturation).
+    (:func:`rao_reduction`).
     """
-    from roll_stabilizer.analysis import closed_loop_rao
     from ship_sim.cruise.params import WavesConfig
 
     waves = WavesConfig(kind="regular", amplitude=1.0, frequency=0.3, direction=BEAM)
@@ -171,16 +180,14 @@ def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
         ship = build_ship(speed, waves, 0)  # regular waves: no random phases
         ref = simulate(ship, None, base.switch_on_time)
         a0 = amplitude(ref, REGULAR_WINDOW)
-        at = np.array([waves.frequency])
-        h_off = abs(closed_loop_rao(ship.model, None, at, BEAM)[0, 1])
         for acts in (("fin",), ("pod",), ("fin", "pod")):
             d = _design(_config(base, method=DesignMethod.LQR.value, actuators=acts), ship)
             tr = simulate(ship, d.controller, base.switch_on_time)
             a1 = amplitude(tr, REGULAR_WINDOW)
-            h_on = abs(closed_loop_rao(ship.model, d.controller, at, BEAM)[0, 1])
             rows.append(dict(speed_kn=speed, actuators="+".join(acts), design_frequency_rad_s=d.design_frequency,
                              roll_amplitude_off_deg=math.degrees(a0), roll_amplitude_on_deg=math.degrees(a1),
-                             reduction_pct=reduction(a1, a0), expected_pct=reduction(h_on, h_off), paper_pct=PAPER_REGULAR[(speed, acts)]))
+                             reduction_pct=reduction(a1, a0), expected_pct=rao_reduction(ship, d.controller, waves.frequency),
+                             paper_pct=PAPER_REGULAR[(speed, acts)]))
             traces[(speed, acts)] = tr
     return rows, traces
 
@@ -233,12 +240,10 @@ def mean_sd(values: Sequence[float]) -> tuple[float, float]:
     return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
 
 
-def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float) -> tuple[dict, dict]:
-    """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases.
+def irregular_designs(base: StabilizerConfig, sea: Sea, low_gain: float) -> tuple[Any, dict[str, StabilizerDesign], float]:
+    """The irregular-sea cases at 23 kn on fins and pods: LQR and the four FW-LQR weightings.
 
-    Each case runs the paper's protocol (400 s, on at 200 s, RMS over 200-400 s) on every seed's
-    sea, against the uncontrolled run of the same sea, and is also evaluated in the frequency
-    domain (:func:`expected_reduction`). The orderings are judged seed by seed (paired: same sea).
+    Returns the design ship (no waves), the designs by case name and the roll-spectrum peak [rad/s].
     """
     design_ship = build_ship(23.0, None, 0)
     cfg = _config(base, actuators=("fin", "pod"))
@@ -251,8 +256,19 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
         "wave_peak": _fw(cfg, sea.peak, gain),
         "wave_peak_low": _fw(cfg, sea.peak, low_gain),
     }
-    designs = {name: _design(c, design_ship) for name, c in cases.items()}
-    per_seed = {name: [] for name in cases}
+    return design_ship, {name: _design(c, design_ship) for name, c in cases.items()}, roll_peak
+
+
+def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float) -> tuple[dict, dict]:
+    """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases.
+
+    Each case runs the paper's protocol (400 s, on at 200 s, RMS over 200-400 s) on every seed's
+    sea, against the uncontrolled run of the same sea, and is also evaluated in the frequency
+    domain (:func:`expected_reduction`). The orderings are judged seed by seed (paired: same sea).
+    """
+    design_ship, designs, roll_peak = irregular_designs(base, sea, low_gain)
+    cfg = _config(base, actuators=("fin", "pod"))
+    per_seed: dict[str, list[float]] = {name: [] for name in designs}
     off_deg = []
     traces: dict[str, Any] = {}
     for seed in seeds:

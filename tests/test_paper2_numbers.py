@@ -1,0 +1,74 @@
+"""Paper 2's tables as we reproduce them, pinned: the linear closed loop's numbers (seed-free, seconds to compute).
+
+The time-domain columns (10 seas, saturation, 400 s each) take minutes and live in
+``scripts/reproduce.py roll``; what they gave is in docs/roll_stabilizer.md. The linear expectation
+is what moves first when the model or a design changes, so a change to the hull, the actuators or
+the design code shows here. Tolerance: 0.5 points of roll reduction (the numbers are deterministic;
+the margin covers BLAS and solver differences between machines). The paper's value sits beside each
+pin, so that a run that moves towards it or away from it is visible in the diff of this file.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from roll_stabilizer.config import DesignMethod, load_stabilizer_config
+from ship_bridge.reproduce import roll as rp
+
+TOL = 0.5  # points of roll RMS reduction
+
+
+@pytest.fixture(scope="module")
+def base():
+    return load_stabilizer_config("default")
+
+
+# Table 3, LQR in 1 m regular beam waves at 0.3 rad/s: (speed kn, actuators) -> (ours, linear, %), paper's
+TABLE3 = {
+    (23.0, ("fin",)): (89.4, 76.7), (23.0, ("pod",)): (88.9, 47.7), (23.0, ("fin", "pod")): (94.0, 90.1),
+    (7.0, ("fin",)): (39.4, 25.6), (7.0, ("pod",)): (82.1, 38.3), (7.0, ("fin", "pod")): (82.5, 52.3),
+}
+
+
+@pytest.mark.parametrize("speed", [23.0, 7.0])
+def test_table3_linear_reductions_are_pinned(base, speed):
+    ship = rp.build_ship(speed, None, 0)
+    got = {}
+    for acts in (("fin",), ("pod",), ("fin", "pod")):
+        d = rp._design(rp._config(base, method=DesignMethod.LQR.value, actuators=acts), ship)
+        got[acts] = rp.rao_reduction(ship, d.controller, 0.3)
+    for acts, value in got.items():
+        ours, paper = TABLE3[(speed, acts)]
+        assert rp.PAPER_REGULAR[(speed, acts)] == paper
+        assert value == pytest.approx(ours, abs=TOL), f"{speed} kn {acts}: {value:.1f} % (pinned {ours}, paper {paper})"
+
+
+# Irregular beam seas of sea state 5 at 23 kn, fins and pods: case -> (ours, linear expectation, %) at T0 16 s and
+# at T0 9.7 s; the paper's (its one sea).
+IRREGULAR = {
+    "lqr": (70.6, -15.4, 67.5),
+    "nominal": (75.9, -26.3, 73.2),
+    "roll_peak": (75.4, 24.1, 76.5),
+    "wave_peak": (80.7, 19.0, 80.2),
+    "wave_peak_low": (65.9, -7.1, 73.3),
+}
+
+
+@pytest.mark.parametrize("column, t0", [(0, 16.0), (1, 9.7)])
+def test_irregular_sea_expectations_are_pinned_and_order_as_the_paper_at_t0_16(base, column, t0):
+    sea = rp.Sea(3.25, t0, f"SS5 T0 {t0}")
+    ship, designs, _ = rp.irregular_designs(base, sea, low_gain=3.0)
+    got = {name: rp.expected_reduction(ship, d.controller, sea, d.design_frequency) for name, d in designs.items()}
+    for name, value in got.items():
+        assert value == pytest.approx(IRREGULAR[name][column], abs=TOL), f"T0 {t0} s, {name}: {value:.1f} %"
+    paper = {**rp.PAPER_WEIGHTING, "lqr": rp.PAPER_IRREGULAR["lqr"]}
+    assert {name: v[2] for name, v in IRREGULAR.items()} == paper
+    if t0 == 16.0:  # the paper's claims in the linear loop: FW-LQR beats LQR, the wave-peak weight is the best of four
+        assert got["wave_peak"] > got["lqr"]
+        assert all(got["wave_peak"] > got[o] for o in ("nominal", "roll_peak", "wave_peak_low"))
+
+
+def test_the_nominal_plant_is_at_0_30_rad_s_where_the_papers_is_at_0_18(base):
+    """Eq. 27's SVD choice on our hull at 23 kn (fins and pods); the paper's 0.18 rad/s is a known gap."""
+    d = rp._design(rp._config(base, actuators=("fin", "pod")), rp.build_ship(23.0, None, 0))
+    assert d.design_frequency == pytest.approx(0.30, abs=0.01)
