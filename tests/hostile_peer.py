@@ -1,9 +1,11 @@
 """An outside process on the graph's ROS domain, doing what a careless or hostile user on the host would.
 
 Run as ``python tests/hostile_peer.py MODE [args]``; plain rclpy, no project code (an outsider has
-none), default QoS as ``ros2 topic pub`` uses (reliable, volatile, depth 10). Prints one JSON line
-with what it sent, so the test can check that every message is in the log and every refusal was
-counted. Modes:
+none), default QoS as ``ros2 topic pub`` uses (reliable, volatile, depth 10), but for the bursts (fuzz,
+commands, flood), whose writers keep their whole history and wait for every reader's acknowledgement
+before they leave: on a loaded host the graph takes them late, and none is lost to a writer's
+short queue, so the test can check that every message is in the log and every refusal was
+counted. Prints one JSON line with what it sent. Modes:
 
 order COURSE          what ``ros2 topic pub --once /bridge/course_setpoint ...`` does with its default
                       wait: wait for one matching subscriber, publish once, linger 0.1 s, leave
@@ -60,6 +62,15 @@ def paced(items, rate: float):
         time.sleep(max(0.0, t - time.monotonic()))
 
 
+def delivered(pub) -> None:
+    """Wait until every reader has acknowledged everything sent (the writer keeps its whole history, so on a loaded
+    host the burst arrives late, not lost), then a moment for the readers' side."""
+    from rclpy.duration import Duration
+
+    pub.wait_for_all_acked(Duration(seconds=60))
+    time.sleep(0.5)
+
+
 def order(node, course: float) -> dict:
     pub = node.create_publisher(Float64, "/bridge/course_setpoint", DEFAULT)
     wait_matched(node, pub, 1)
@@ -69,7 +80,7 @@ def order(node, course: float) -> dict:
 
 
 def fuzz(node, n: int, rate: float) -> dict:
-    pub = node.create_publisher(Float64, "/bridge/course_setpoint", QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    pub = node.create_publisher(Float64, "/bridge/course_setpoint", QoSProfile(depth=n, reliability=ReliabilityPolicy.RELIABLE))
     wait_matched(node, pub, 3)
     rng = random.Random(1)
     bad = [math.nan, math.inf, -math.inf, 1e308, -5e6, 2e6]
@@ -78,13 +89,13 @@ def fuzz(node, n: int, rate: float) -> dict:
     print("START", flush=True)
     for v in paced(values, rate):
         pub.publish(Float64(data=v))
-    time.sleep(1.0)
+    delivered(pub)
     return {"setpoints": n, "invalid": invalid}
 
 
 def commands(node, n: int, rate: float, frame: str) -> dict:
     topics = ("/autopilot/rudder_command", "/stabilizer/command")
-    pubs = {t: node.create_publisher(JointState, t, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)) for t in topics}
+    pubs = {t: node.create_publisher(JointState, t, QoSProfile(depth=n, reliability=ReliabilityPolicy.RELIABLE)) for t in topics}
     for p in pubs.values():
         wait_matched(node, p, 2)  # the plant and the recorder
 
@@ -110,7 +121,8 @@ def commands(node, n: int, rate: float, frame: str) -> dict:
         topic = topics[k % 2]
         pubs[topic].publish(kinds[k % len(kinds)]())
         per_topic[topic] += 1
-    time.sleep(1.0)
+    for p in pubs.values():
+        delivered(p)
     return {"commands": per_topic}
 
 
@@ -181,7 +193,7 @@ def flood(node, n: int, value: float) -> dict:
     for _ in range(n):
         pub.publish(Float64(data=value))
     wall = time.monotonic() - t0
-    time.sleep(1.5)
+    delivered(pub)
     return {"setpoints": n, "wall_s": wall}
 
 

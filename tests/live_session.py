@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from contextlib import contextmanager
 
 
@@ -21,4 +23,9 @@ def client_context(graph):
     finally:
         if graph.proc.poll() is None:
             graph.proc.kill()
+            try:
+                _, err = graph.proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:  # a child still holds the pipe: say so, and leave it to its parent's death
+                err = "(no words: a node still holds bringup's pipes)"
+            print(f"bringup's last words (killed after a failure):\n{err[-4000:]}", file=sys.stderr)
         rclpy.try_shutdown(context=context)

@@ -273,8 +273,27 @@ def test_the_recorder_relays_an_order_the_autopilot_did_not_take_up_and_nothing_
     assert relay.due(31.0) is None and relay.count == 1
     relay.announce(0.7)
     relay.heard(40.0, 0.2)
-    relay.heard(40.1, 0.9)  # a newer order before the wait is over: that one is relayed
-    assert relay.due(40.5) == 0.9 and relay.count == 2
+    relay.heard(40.1, 0.9)  # orders 0.1 s apart: a stream (the console covers it), never relayed
+    assert relay.due(40.5) is None and relay.due(45.0) is None and relay.count == 1
+    relay.heard(50.0, 0.4)  # alone again: relayed
+    assert relay.due(50.4) == 0.4 and relay.count == 2
+    relay.heard(50.5, 1.1)  # a newer lone order while the copy of 0.4 is on its way back ...
+    relay.heard(50.55, 0.4)  # ... the copy: 1.1 stays pending
+    assert relay.due(50.9) == 1.1 and relay.count == 3
+
+
+def test_the_recorder_relays_nothing_from_a_backlog_it_works_through_late():
+    """A busy recorder takes orders and announcements late and in its own order: nothing stale may be relayed."""
+    from ship_bridge.recorder import OrderRelay
+
+    relay = OrderRelay(wait=0.3)
+    relay.announce(1.2)  # the autopilot's announcement of the newest order, taken before the orders queued ahead of it
+    for i, course in enumerate([0.4, 0.8, 1.2]):
+        relay.heard(60.0 + 0.001 * i, course)
+    assert relay.due(61.0) is None and relay.count == 0
+    relay.heard(70.0, 0.6)  # a fuzz's last valid orders, worked through 1 ms apart
+    relay.heard(70.001, 0.9)
+    assert relay.due(71.0) is None and relay.count == 0
 
 
 def test_a_restarted_recorder_logs_its_first_messages_at_the_graphs_time_not_zero():

@@ -221,9 +221,10 @@ class OrderRelay:
     never reaches a reader that matched later: often the recorder alone hears a one-shot order
     (measured here: 20 of 21 orders reached the recorder, 5 of 20 the autopilot). The recorder
     reads ``/autopilot/set_course`` too; a valid order that the autopilot has not announced within
-    ``wait`` wall seconds is published again, once, on the recorder's own long-matched writer. The
-    graph's own orders (the scenario's officer, the console's re-sends) are acknowledged at once and
-    never relayed, so a lockstep log stays the same from run to run. Times: wall seconds.
+    ``wait`` wall seconds is published again, once, on the recorder's own long-matched writer, if
+    no other order came within ``wait`` before it (a lone order, not a stream). The graph's own
+    orders (the scenario's officer, the console's re-sends) are acknowledged at once and never
+    relayed, so a lockstep log stays the same from run to run. Times: wall seconds.
     """
 
     def __init__(self, wait: float = 0.3):
@@ -232,10 +233,18 @@ class OrderRelay:
         self.pending: Optional[tuple[float, float]] = None  # (course [rad], heard at)
         self.relayed: Optional[float] = None
         self.count = 0
+        self._last_heard: Optional[float] = None  # when the latest order other than this relay's own came
 
     def heard(self, now: float, course: float) -> None:
         """A valid order [rad] on /bridge/course_setpoint (the user's, the graph's, or this relay's own)."""
-        if same_angle(course, self.announced) or same_angle(course, self.relayed):
+        if same_angle(course, self.relayed):
+            return  # this relay's own copy coming back
+        previous, self._last_heard = self._last_heard, now
+        if same_angle(course, self.announced) or (previous is not None and now - previous < self.wait):
+            # The course in force already; or orders in a stream (a fuzz, the console's re-sends, a backlog this
+            # recorder works through late): the relay is for a lone one-shot order. Relayed from a stream, an order
+            # the recorder took late can arrive after a newer one and undo it (the plant's console keeps the newest).
+            self.pending = None
             return
         self.pending = (course, now)
 

@@ -188,7 +188,7 @@ SET_COURSE = Topic(
 COURSE_SETPOINT = Topic(
     "/bridge/course_setpoint", "std_msgs/msg/Float64", "user", (AUTOPILOT, PLANT, RECORDER),
     "course to steer, compass deg (0 = north, clockwise); any finite value within +/-1e6 wraps to 0..360",
-    "", "on demand (scenario schedules publish through the plant)", Qos(depth=10, durability=Durability.VOLATILE),
+    "", "on demand (scenario schedules publish through the plant)", Qos(depth=100, durability=Durability.VOLATILE),
 )
 HEADING_DEG = Topic(
     "/bridge/heading", "std_msgs/msg/Float64", PLANT, (RECORDER,),
