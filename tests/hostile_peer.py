@@ -1,9 +1,9 @@
 """An outside process on the graph's ROS domain, doing what a careless or hostile user on the host would.
 
 Run as ``python tests/hostile_peer.py MODE [args]``; plain rclpy, no project code (an outsider has
-none), default QoS as ``ros2 topic pub`` uses (reliable, volatile, depth 10), but for the bursts (fuzz,
-commands, flood), whose writers keep their whole history and wait for every reader's acknowledgement
-before they leave: on a loaded host the graph takes them late, and none is lost to a writer's
+none), default QoS as ``ros2 topic pub`` uses (reliable, volatile, depth 10) for the one-shot order;
+every other attack's writer keeps its whole history and waits for every reader's acknowledgement
+before it leaves: on a loaded host the graph takes them late, and none is lost to a writer's
 short queue, so the test can check that every message is in the log and every refusal was
 counted. Prints one JSON line with what it sent. Modes:
 
@@ -34,6 +34,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 DEFAULT = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+#: The other attacks' writers keep what they send until every reader has it (a loaded host takes it late).
+KEPT = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
 def wait_matched(node, pub, n: int = 1, timeout: float = 30.0) -> None:
@@ -133,7 +135,7 @@ def clock(node) -> dict:
     msg = Clock()
     msg.clock.sec = -1
     latched.publish(msg)
-    pub = node.create_publisher(Clock, "/clock", DEFAULT)
+    pub = node.create_publisher(Clock, "/clock", KEPT)
     wait_matched(node, pub, 1)
     rng = random.Random(2)
     for _ in range(100):
@@ -142,13 +144,14 @@ def clock(node) -> dict:
         msg.clock.nanosec = rng.choice([0, 999_999_999])
         pub.publish(msg)
         time.sleep(0.002)
-    time.sleep(1.0)
+    delivered(latched)
+    delivered(pub)
     return {"clocks": 101}
 
 
 def bias(node, seconds: float) -> dict:
     frame = latest_state(node).header.frame_id
-    pub = node.create_publisher(JointState, "/stabilizer/command", DEFAULT)
+    pub = node.create_publisher(JointState, "/stabilizer/command", KEPT)
     wait_matched(node, pub, 2)
     states: list[JointState] = []
     node.create_subscription(JointState, "/ship/state", states.append, DEFAULT)
@@ -162,13 +165,13 @@ def bias(node, seconds: float) -> dict:
             m.header.frame_id = frame if sent % 2 else ""
             pub.publish(m)
             sent += 1
-    time.sleep(0.5)
+    delivered(pub)
     return {"commands": sent}
 
 
 def states(node) -> dict:
     own = latest_state(node)
-    pub = node.create_publisher(JointState, "/ship/state", DEFAULT)
+    pub = node.create_publisher(JointState, "/ship/state", KEPT)
     wait_matched(node, pub, 3)  # the autopilot, the recorder and the test's watcher
     time.sleep(0.5)  # and their side of the discovery: these are volatile one-off messages
     for k in range(20):
@@ -181,7 +184,8 @@ def states(node) -> dict:
     forged.header.frame_id = own.header.frame_id
     forged.header.stamp.sec = own.header.stamp.sec + 500
     pub.publish(forged)
-    time.sleep(2.5)  # long enough for the graph's introspection (once a second) to see this publisher
+    delivered(pub)
+    time.sleep(2.0)  # long enough for the graph's introspection (once a second) to see this publisher
     return {"foreign_states": 20, "forged_states": 1}
 
 

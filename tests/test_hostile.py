@@ -35,7 +35,7 @@ RTF = 10.0
 #: The full fuzz of issue 12, 10,000 setpoints at 1 kHz and 20,000 malformed commands at 2 kHz, with the real-time
 #: factor it leaves, is a benchmark: ``scripts/bench_hostile.py`` runs this module with SHIP_BRIDGE_HOSTILE=full.
 #: Beside other CPU-bound work a 2-core host cannot wake the nodes 3,000 times a second, and DDS drops what a
-#: reader's queue cannot hold (measured with two busy loops: 5,829 of 20,302 commands arrived). ``make test`` runs
+#: reader's queue cannot hold (measured with two busy loops: 8,083 of 20,301 commands arrived). ``make test`` runs
 #: the same attack, every message counted, at a fifth of the rates.
 FULL = os.environ.get("SHIP_BRIDGE_HOSTILE") == "full"
 FUZZ_SETPOINTS, FUZZ_COMMANDS = (10_000, 20_000) if FULL else (2_000, 4_000)
