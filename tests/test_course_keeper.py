@@ -77,22 +77,6 @@ def test_an_order_the_console_missed_becomes_the_course_in_force():
     assert _run(keeper, 6.0, 8.15) == [(8.0, 22.0)]
 
 
-def test_a_console_that_missed_orders_of_a_stream_follows_the_autopilot_to_the_newest():
-    """A fuzz of orders on a loaded host, some lost to the console: once the autopilot has announced the course in
-    force, what it announces next came after it, and is the newest."""
-    keeper = CourseKeeper(differ_period=2 * NS)
-    keeper.order(D(10.0))  # the user's first order, steered
-    keeper.announce(D(10.0))
-    for course in (12.0, 9.0, 6.5):  # the stream as the console saw it; its last order, 010 again, it lost
-        keeper.order(D(course))
-    keeper.announce(D(6.5))  # the autopilot steers 6.5 ...
-    keeper.announce(D(10.0))  # ... then the stream's last: known from the first order, but newer than 6.5
-    assert keeper.course == pytest.approx(D(10.0)) and _run(keeper, 0.0, 6.0) == []
-    keeper.order(D(20.0))  # a new order the autopilot has not taken: an older announcement is an autopilot behind
-    keeper.announce(D(12.0))
-    assert keeper.course == pytest.approx(D(20.0)) and _run(keeper, 6.0, 8.15) == [(8.0, 20.0)]
-
-
 def test_a_restarted_autopilot_engaging_on_its_heading_gets_the_course_in_force():
     keeper = CourseKeeper(differ_period=2 * NS)
     keeper.order(D(30.0))

@@ -199,6 +199,18 @@ def _event_time(live, node: str, name: str, value) -> float:
     return hits[0]
 
 
+def _applied_time(live, node: str, name: str, value) -> float:
+    """Sim time [s] at which ``node`` put ``name = value`` into service, by its own account (summary).
+
+    The log's /parameter_events are stamped with the recorder's sim time when it heard them; a
+    loaded host can hold the recorder back behind the node, so that time can come early.
+    """
+    changes = live["result"].summary["nodes"][node]["parameter_changes"]
+    hits = [c["t_s"] for c in changes if c["values"].get(name) == value]
+    assert len(hits) == 1, f"expected one change of /{node} {name}={value!r}, found {changes}"
+    return hits[0]
+
+
 def test_the_run_ended_cleanly_with_no_missed_step(live):
     summary = live["result"].check().summary
     assert summary["child_failures"] == [] and not summary["incomplete"]
@@ -249,8 +261,8 @@ def test_every_change_is_in_the_log(live):
 
 
 def test_the_stabilizer_switched_off_and_on_within_one_control_period(live):
-    off = _event_time(live, T.STABILIZER, "enabled", False)
-    on = _event_time(live, T.STABILIZER, "enabled", True)
+    off = _applied_time(live, T.STABILIZER, "enabled", False)
+    on = _applied_time(live, T.STABILIZER, "enabled", True)
     cmds = _commands(live, T.STABILIZER_COMMAND)
     while_off = [u for t, u in cmds if off + DT <= t < on]
     assert len(while_off) >= 15 and all(v == 0.0 for u in while_off for v in u.values())
@@ -265,7 +277,7 @@ def test_the_redesign_to_lqr_went_in_without_a_missed_step(live):
 
 
 def test_a_calm_sea_from_the_next_step(live):
-    calm = _event_time(live, T.PLANT, "waves.kind", "none")
+    calm = _applied_time(live, T.PLANT, "waves.kind", "none")
     rows = [(t * 1e-9, m.data) for _, t, m in read_messages(_log(live), [T.WAVE_ELEVATION.name])]
     before = [z for t, z in rows if calm - 20.0 <= t < calm]
     after = [z for t, z in rows if t >= calm + DT]
@@ -274,10 +286,10 @@ def test_a_calm_sea_from_the_next_step(live):
 
 
 def test_autopilot_gains_take_effect_within_one_control_period(live):
-    zero = max(_event_time(live, T.AUTOPILOT, "gains.kp", 0), _event_time(live, T.AUTOPILOT, "gains.kd_s", 0.0))
+    zero = max(_applied_time(live, T.AUTOPILOT, "gains.kp", 0), _applied_time(live, T.AUTOPILOT, "gains.kd_s", 0.0))
     after = [u["pod"] for t, u in _commands(live, T.RUDDER_COMMAND) if t >= zero + DT]
     assert len(after) > 20 and all(v == 0.0 for v in after)
-    kp_zero = _event_time(live, T.AUTOPILOT, "gains.kp", 0)
+    kp_zero = _applied_time(live, T.AUTOPILOT, "gains.kp", 0)
     between = [u["pod"] for t, u in _commands(live, T.RUDDER_COMMAND) if kp_zero + DT <= t < zero]
     assert between and any(v != 0.0 for v in between)  # the D term alone still steers
 

@@ -41,6 +41,10 @@ def test_a_change_is_loaded_by_the_files_loader_and_put_in_service():
     assert applied[-1].kp == 3.0 and applied[-1].kd == 60.0
     assert ps.mapping["gains"]["kp"] == 3.0
     assert ps.change({"use_sim_time": False, "graph_id": "g1"}) is None and len(applied) == 1  # nothing of ours: nothing rebuilt
+    assert ps.changes == [{"t_s": None, "values": {"gains.kp": 3}}]  # no clock given: no sim time to stamp it with
+    ps.clock = lambda: 12.5  # the node's latest state
+    assert ps.change({"gains.kd_s": 50.0}) is None and ps.changes[-1] == {"t_s": 12.5, "values": {"gains.kd_s": 50.0}}
+    assert ps.change({"gains.kd_s": -1.0}) is not None and len(ps.changes) == 2  # a refusal is no change
 
 
 @pytest.mark.parametrize("values, match", [

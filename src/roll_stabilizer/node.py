@@ -22,6 +22,7 @@ from roll_stabilizer.core import REQUIRED, StabilizerCore
 from roll_stabilizer.sharing import PodShareModel
 from ship_base.alarms import AlarmName, Level, Throttle
 from ship_base.config import ConfigError, read_yaml, resolve
+from ship_base.units import NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 
@@ -74,7 +75,7 @@ class StabilizerNode:
             self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         else:
             self._design_config = build_design(design)[1]
-            self.params = params.ParamSet(PARAMS, {**design, "enabled": True}, build_design, self._reconfigure)
+            self.params = params.ParamSet(PARAMS, {**design, "enabled": True}, build_design, self._reconfigure, clock=lambda: self.core.now_ns / NS)
             self._starting = True  # a parameters file's design is made before the first state
             params.declare(self.node, self.params)
             self._starting = False
@@ -165,7 +166,8 @@ class StabilizerNode:
     def stats(self) -> dict:
         """What the stabilizer saw, for bringup's summary."""
         return {"rejected": self.core.rejected, "foreign_states": self.foreign, "alarms_raised": dict(self.core.panel.raised_count),
-                "redesigns": self.redesigns, "parameters": self.params.values() if self.params else None, "cpu": self.cpu.summary()}
+                "redesigns": self.redesigns, "parameters": self.params.values() if self.params else None,
+                "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
 
 
 #: The stabilizer's run-time parameters: ``enabled`` and the keys of its design file.

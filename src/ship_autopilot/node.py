@@ -23,6 +23,7 @@ from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.supervision import AutopilotConfig
 from ship_base.alarms import Throttle
 from ship_base.config import ConfigError, load_file, resolve
+from ship_base.units import NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 
@@ -91,7 +92,7 @@ class AutopilotNode:
         if settings is None:
             self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         else:
-            self.params = params.ParamSet(PARAMS, settings, settings_from, lambda gc: self.core.reconfigure(*gc))
+            self.params = params.ParamSet(PARAMS, settings, settings_from, lambda gc: self.core.reconfigure(*gc), clock=lambda: self.core.now_ns / NS)
             params.declare(self.node, self.params)
             params.declare_info(self.node, "steering_joint", steering_joint, "the actuator this autopilot commands")
             params.declare_info(self.node, "graph_id", graph_id, "this graph's identity (frame_id prefix)")
@@ -165,7 +166,8 @@ class AutopilotNode:
     def stats(self) -> dict:
         """What the autopilot saw, for bringup's summary."""
         return {"rejected": self.core.rejected, "foreign_states": self.foreign, "alarms_raised": dict(self.core.panel.raised_count),
-                "parameters": self.params.values() if self.params else None, "cpu": self.cpu.summary()}
+                "parameters": self.params.values() if self.params else None,
+                "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
 
     def _stamp_of(self, data: bytes) -> Optional[int]:
         """The stamp of a state that failed validation, when its header is this graph's and readable."""

@@ -104,13 +104,25 @@ class ParamSet:
     apply : callable
         ``configuration -> None``: puts a new configuration into service (called only when
         ``build`` succeeded).
+    clock : callable, optional
+        ``() -> float``: the node's sim time [s] (the stamp of its latest state), to stamp
+        :attr:`changes` with.
+
+    Attributes
+    ----------
+    changes : list of dict
+        Every change put into service: ``{"t_s": sim time, "values": {name: value}}``. The node's own
+        account of when (the log's ``/parameter_events`` are stamped by the recorder, which a
+        loaded host can hold back).
     """
 
     params: tuple[Param, ...]
     mapping: dict
     build: Callable[[dict], Any]
     apply: Callable[[Any], None]
+    clock: Optional[Callable[[], float]] = None
     by_name: dict[str, Param] = field(init=False)
+    changes: list = field(init=False, default_factory=list)
 
     def __post_init__(self) -> None:
         self.by_name = {p.name: p for p in self.params}
@@ -136,6 +148,7 @@ class ParamSet:
             return str(exc)
         self.mapping = mapping
         self.apply(config)
+        self.changes.append({"t_s": self.clock() if self.clock else None, "values": ours})
         return None
 
 

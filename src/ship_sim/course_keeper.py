@@ -18,9 +18,6 @@ newest wins:
   the ship back to it);
 - an announcement of a course the console ordered before the latest order is an autopilot that
   missed the latest one: the console sends it again after ``differ_period``;
-- unless the autopilot announced the course in force before: then it has taken a newer order
-  after it, one the console missed or took out of turn (a stream of orders on a loaded host, whose
-  last the console lost while it knew its value from an older order), and that is the newest;
 - the announcement of a restarted autopilot that engaged on its own heading (it was silent)
   does not replace the course in force either.
 
@@ -71,7 +68,6 @@ class CourseKeeper:
     _differs_since: Optional[int] = field(default=None, init=False, repr=False)
     _last_sent: Optional[int] = field(default=None, init=False, repr=False)
     _ordered: dict = field(default_factory=dict, init=False, repr=False)  # orders seen, by their value in nano-radians
-    _steered: bool = field(default=False, init=False, repr=False)  # the autopilot announced the course in force
 
     def order(self, course: float) -> None:
         """A valid setpoint was ordered (seen on the bridge's topic, or sent by the scenario's officer) [rad]."""
@@ -82,7 +78,6 @@ class CourseKeeper:
         if len(self._ordered) > MAX_REMEMBERED:  # a flood of distinct orders: forget the oldest
             del self._ordered[next(iter(self._ordered))]
         self._differs_since = None  # the autopilot gets differ_period to take up the new order
-        self._steered = False
 
     def announce(self, course: float, engaging: bool = False) -> None:
         """The autopilot announced the course it steers [rad]; ``engaging``: after a silence (a restart).
@@ -90,15 +85,11 @@ class CourseKeeper:
         A course the console never saw ordered becomes the course in force (see the module docstring).
         """
         self.acked = course % (2 * math.pi)
-        if engaging:
+        if engaging or same_angle(self.acked, self.course):
             return
-        if same_angle(self.acked, self.course):
-            self._steered = True
-            return
-        if _key(self.acked) not in self._ordered or self._steered:
+        if _key(self.acked) not in self._ordered:
             self.course = self.acked
             self._differs_since = None
-            self._steered = True
 
     def resend(self, t_ns: int, autopilot_silent: bool) -> Optional[float]:
         """The course to send again at sim time ``t_ns`` [rad], or None; call once per step.

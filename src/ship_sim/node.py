@@ -100,7 +100,7 @@ class PlantNode:
         if sea is None:
             self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         else:
-            self.params = params.ParamSet(sea_params(info), sea_mapping(info, sea), context_from, self._resea)
+            self.params = params.ParamSet(sea_params(info), sea_mapping(info, sea), context_from, self._resea, clock=lambda: self.protocol.t)
             params.declare(self.node, self.params)
             for name, value, what in (("vessel", info.name, "the vessel"), ("mode", "lockstep" if run.lockstep else "live", "lockstep or live"),
                                       ("rtf", float(run.rtf), "real-time factor of a live run"), ("graph_id", graph_id, "this graph's identity")):
@@ -236,7 +236,8 @@ class PlantNode:
     def stats(self) -> dict:
         """Run statistics for bringup's summary (and the CPU the plant spent per step)."""
         return {"vessel": self.vessel.name, **self.protocol.summary(time.monotonic()), "setpoints_sent": self.setpoints_sent,
-                "seas": self.seas, "parameters": self.params.values() if self.params else None, "cpu": self.cpu.summary()}
+                "seas": self.seas, "parameters": self.params.values() if self.params else None,
+                "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
 
 
 def sea_params(info: VesselInfo) -> tuple:
