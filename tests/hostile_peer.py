@@ -64,12 +64,12 @@ def paced(items, rate: float):
         time.sleep(max(0.0, t - time.monotonic()))
 
 
-def delivered(pub) -> None:
-    """Wait until every reader has acknowledged everything sent (the writer keeps its whole history, so on a loaded
-    host the burst arrives late, not lost), then a moment for the readers' side."""
+def delivered(pub, timeout: float = 10.0) -> None:
+    """Wait until every reader has acknowledged everything sent, ``timeout`` s at most (the writer keeps its whole
+    history, so on a loaded host the burst arrives late, not lost), then a moment for the readers' side."""
     from rclpy.duration import Duration
 
-    pub.wait_for_all_acked(Duration(seconds=60))
+    pub.wait_for_all_acked(Duration(seconds=timeout))
     time.sleep(0.5)
 
 
@@ -144,8 +144,7 @@ def clock(node) -> dict:
         msg.clock.nanosec = rng.choice([0, 999_999_999])
         pub.publish(msg)
         time.sleep(0.002)
-    delivered(latched)
-    delivered(pub)
+    delivered(pub)  # the latched message went to its matched reader before the burst, on the same reader queue
     return {"clocks": 101}
 
 
