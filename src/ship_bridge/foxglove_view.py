@@ -12,14 +12,14 @@ The SDK is an optional dependency (``pip install -e '.[foxglove]'``; the test ex
 
 from __future__ import annotations
 
-import struct
 from typing import Any
 
+from ship_base.units import NS
+from ship_bridge.recorder import stamp_and_frame
 from ship_msgs import topics as T
 
 #: Where the view listens (the Foxglove SDK's default port), on this host only.
 HOST, PORT = "127.0.0.1", 8765
-_STAMP = struct.Struct("<iI")  # a header's stamp after the 4-byte CDR encapsulation header
 
 
 class FoxgloveView:
@@ -65,10 +65,10 @@ class FoxgloveView:
         is_state = topic is T.STATE
 
         def on_message(data: bytes) -> None:
-            if is_state and len(data) >= 12:
-                sec, nanosec = _STAMP.unpack_from(data, 4)
-                if sec >= 0 and nanosec < 1_000_000_000:
-                    self.now_ns = max(self.now_ns, sec * 1_000_000_000 + nanosec)
+            if is_state:
+                sec, nanosec, _ = stamp_and_frame(data)
+                if sec >= 0 and nanosec < NS:
+                    self.now_ns = max(self.now_ns, sec * NS + nanosec)
             channel.log(bytes(data), log_time=self.now_ns)
             self.relayed += 1
 
