@@ -6,6 +6,9 @@ import subprocess
 import sys
 from contextlib import contextmanager
 
+from ship_msgs import convert as C
+from ship_msgs import topics as T
+
 
 @contextmanager
 def client_context(graph):
@@ -29,3 +32,70 @@ def client_context(graph):
                 err = "(no words: a node still holds bringup's pipes)"
             print(f"bringup's last words (killed after a failure):\n{err[-4000:]}", file=sys.stderr)
         rclpy.try_shutdown(context=context)
+
+
+class Bridge:
+    """The test's own ROS client of the graph: sim time from /ship/state, the announced course, parameter calls."""
+
+    def __init__(self, context, rtf: float):
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.parameter_client import AsyncParameterClient
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        self.node = Node("bridge_user", context=context)
+        self.t = 0.0
+        self.rtf = rtf
+        self.courses: list[float] = []
+        self.node.create_subscription(JointState, T.STATE.name, self._on_state, 10)
+        self.node.create_subscription(Float64, T.SET_COURSE.name, lambda m: self.courses.append(m.data), T.SET_COURSE.qos.subscriber())
+        self.ex = SingleThreadedExecutor(context=context)
+        self.ex.add_node(self.node)
+        self.clients = {n: AsyncParameterClient(self.node, n) for n in (T.AUTOPILOT, T.STABILIZER, T.PLANT)}
+
+    def _on_state(self, m) -> None:
+        if m.header.frame_id.endswith("/base_link_frd"):
+            self.t = C.stamp_ns(m.header.stamp) * 1e-9
+
+    def until(self, cond, timeout: float, what: str) -> None:
+        import time
+
+        end = time.monotonic() + timeout
+        while not cond() and time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.02)
+        assert cond(), f"timed out waiting for {what}"
+
+    def sail(self, seconds: float) -> None:
+        """Wait ``seconds`` of sim time."""
+        end = self.t + seconds
+        self.until(lambda: self.t >= end, 10 * seconds / self.rtf + 10, f"{seconds} s of sim time")
+
+    def _call(self, future, what: str):
+        self.until(future.done, 10, what)
+        return future.result()
+
+    def set(self, node: str, name: str, value) -> tuple[bool, str]:
+        """``ros2 param set /node name value``: (successful, reason)."""
+        from rclpy.parameter import Parameter
+
+        client = self.clients[node]
+        self.until(lambda: client.services_are_ready(), 10, f"/{node}'s parameter services")
+        result = self._call(client.set_parameters([Parameter(name, value=value)]), f"{node} {name}").results[0]
+        return result.successful, result.reason
+
+    def dump(self, node: str) -> dict:
+        """``ros2 param dump /node``: ``{/node: {ros__parameters: {...}}}``, nested at the dots."""
+        from rclpy.parameter import parameter_value_to_python
+
+        client = self.clients[node]
+        names = list(self._call(client.list_parameters(), f"{node} list").result.names)
+        values = self._call(client.get_parameters(names), f"{node} get").values
+        body: dict = {}
+        for name, value in sorted(zip(names, values)):
+            *path, leaf = name.split(".")
+            d = body
+            for key in path:
+                d = d.setdefault(key, {})
+            d[leaf] = parameter_value_to_python(value)
+        return {f"/{node}": {"ros__parameters": body}}

@@ -63,7 +63,7 @@ def test_log_opens_with_rosbags_and_mcap_ros2_with_sensible_counts(scenario_run)
     assert counts[T.CLOCK.name] == counts[T.STATE.name] == counts[T.RUDDER_COMMAND.name] == n
     assert counts[T.HEADING_DEG.name] == counts[T.RUDDER_DEG.name] == int(DURATION) + 1  # the human edge at 1 Hz
     assert counts[T.COURSE_SETPOINT.name] == 1 and counts[T.SET_COURSE.name] == 1
-    assert list(last.name) == ["yaw", "rudder"]
+    assert list(last.name) == ["yaw", "rudder", "north", "east"]
     assert abs(math.degrees(last.position[0]) - 20.0) < 3.0
     decoded = list(read_messages(log, [T.RUDDER_COMMAND.name]))
     assert len(decoded) == n and decoded[-1][1] == int(DURATION * 1e9)

@@ -21,7 +21,7 @@ import pytest
 import yaml
 
 from ship_bridge.bag import read_messages
-from live_session import client_context
+from live_session import Bridge, client_context
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
 from ship_msgs import topics as T
@@ -33,72 +33,6 @@ RTF = 20.0
 DT = 0.1  # s: the cruise ship's control period
 ORDER = 45.0  # deg
 TURN = 200.0  # sim s sailed after the order before the parameters change (the turn settles in some 170 s)
-
-
-class Bridge:
-    """The test's own ROS client of the graph: sim time from /ship/state, the announced course, parameter calls."""
-
-    def __init__(self, context):
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from rclpy.parameter_client import AsyncParameterClient
-        from sensor_msgs.msg import JointState
-        from std_msgs.msg import Float64
-
-        self.node = Node("bridge_user", context=context)
-        self.t = 0.0
-        self.courses: list[float] = []
-        self.node.create_subscription(JointState, T.STATE.name, self._on_state, 10)
-        self.node.create_subscription(Float64, T.SET_COURSE.name, lambda m: self.courses.append(m.data), T.SET_COURSE.qos.subscriber())
-        self.ex = SingleThreadedExecutor(context=context)
-        self.ex.add_node(self.node)
-        self.clients = {n: AsyncParameterClient(self.node, n) for n in (T.AUTOPILOT, T.STABILIZER, T.PLANT)}
-
-    def _on_state(self, m) -> None:
-        if m.header.frame_id.endswith("/base_link_frd"):
-            self.t = C.stamp_ns(m.header.stamp) * 1e-9
-
-    def until(self, cond, timeout: float, what: str) -> None:
-        import time
-
-        end = time.monotonic() + timeout
-        while not cond() and time.monotonic() < end:
-            self.ex.spin_once(timeout_sec=0.02)
-        assert cond(), f"timed out waiting for {what}"
-
-    def sail(self, seconds: float) -> None:
-        """Wait ``seconds`` of sim time."""
-        end = self.t + seconds
-        self.until(lambda: self.t >= end, 10 * seconds / RTF + 10, f"{seconds} s of sim time")
-
-    def _call(self, future, what: str):
-        self.until(future.done, 10, what)
-        return future.result()
-
-    def set(self, node: str, name: str, value) -> tuple[bool, str]:
-        """``ros2 param set /node name value``: (successful, reason)."""
-        from rclpy.parameter import Parameter
-
-        client = self.clients[node]
-        self.until(lambda: client.services_are_ready(), 10, f"/{node}'s parameter services")
-        result = self._call(client.set_parameters([Parameter(name, value=value)]), f"{node} {name}").results[0]
-        return result.successful, result.reason
-
-    def dump(self, node: str) -> dict:
-        """``ros2 param dump /node``: ``{/node: {ros__parameters: {...}}}``, nested at the dots."""
-        from rclpy.parameter import parameter_value_to_python
-
-        client = self.clients[node]
-        names = list(self._call(client.list_parameters(), f"{node} list").result.names)
-        values = self._call(client.get_parameters(names), f"{node} get").values
-        body: dict = {}
-        for name, value in sorted(zip(names, values)):
-            *path, leaf = name.split(".")
-            d = body
-            for key in path:
-                d = d.setdefault(key, {})
-            d[leaf] = parameter_value_to_python(value)
-        return {f"/{node}": {"ros__parameters": body}}
 
 
 def free_port() -> int:
@@ -148,7 +82,7 @@ def live(tmp_path_factory):
         bridge.sail(2.0)
 
     with client_context(graph) as context:
-        bridge = Bridge(context)
+        bridge = Bridge(context, RTF)
         bridge.until(lambda: bridge.t > 1.0, 60, "the graph's first second")
         out["foxglove"] = foxglove_client(port, [T.STATE.name, T.HEADING_DEG.name], 5)
         proc = subprocess.run([*PEER, "order", str(ORDER)], capture_output=True, text=True, timeout=60)
@@ -345,7 +279,7 @@ def test_the_foxglove_live_view_advertises_the_contract_and_relays_the_graphs_me
     assert (state["encoding"], state["schemaName"], state["schemaEncoding"]) == ("cdr", "sensor_msgs/msg/JointState", "ros2msg")
     assert state["schema"] == message_definition("sensor_msgs/msg/JointState")  # the log's schema: one layout for both
     states = [C.parse_joint_state(data) for _, data in fox["messages"][T.STATE.name]]
-    assert len(states) >= 5 and all(tuple(j) == ("sway", "roll", "yaw", "fin", "pod") and f.endswith("/base_link_frd") for _, f, j in states)
+    assert len(states) >= 5 and all(tuple(j) == ("sway", "roll", "yaw", "fin", "pod", "north", "east") and f.endswith("/base_link_frd") for _, f, j in states)
     assert [lt for lt, _ in fox["messages"][T.STATE.name]] == [ns for ns, _, _ in states]  # logged at sim time, as in the MCAP log
     assert all(0.0 <= decode_float64(d) < 360.0 for _, d in fox["messages"][T.HEADING_DEG.name])
 

@@ -121,22 +121,30 @@ def test_a_state_that_fails_validation_is_answered_with_the_held_command(autopil
 
 
 def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_context, ore_carrier):
-    """The node graph adds no delay and no rounding beyond the heading's wrap: it is the model."""
+    """The node graph adds no delay and no rounding beyond the heading's wrap: it is the model; its position is the
+    model's heading through the trapezoidal kinematics, with the current, on the state and the odometry alike."""
+    from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
+
+    from ship_sim.position import Current, position_rate, step_position
 
     duration = 60.0
     run = PlantRun(lockstep=True, duration=duration, controllers=(T.AUTOPILOT,), settle=0.1,
                    setpoints=(SetpointEvent(time=0.0, course=math.radians(30)), SetpointEvent(time=30.0, course=math.radians(350))))
-    plant = PlantNode(ore_carrier, run, vessel_info("ore_carrier"), GRAPH, readers=(), context=ros_context)
+    current = Current(speed=0.6, direction=math.radians(120.0))
+    plant = PlantNode(ore_carrier, run, vessel_info("ore_carrier"), GRAPH, readers=(), context=ros_context, start=(100.0, -50.0),
+                      current=current)
     ap = AutopilotNode(AutopilotCore(GAINS, LIMIT), "rudder", GRAPH, wait_for=(T.PLANT,), context=ros_context)
     probe = Node("probe", context=ros_context)
     states: list[JointState] = []
+    odometry: list[Odometry] = []
     probe.create_subscription(JointState, T.STATE.name, states.append, T.STATE.qos.recorder())
+    probe.create_subscription(Odometry, T.ODOMETRY.name, odometry.append, T.ODOMETRY.qos.recorder())
     ex = SingleThreadedExecutor(context=ros_context)
     for n in (plant.node, ap.node, probe):
         ex.add_node(n)
-    assert spin_until(ex, lambda: plant.done and len(states) == 601, timeout=60)
+    assert spin_until(ex, lambda: plant.done and len(states) == 601 and len(odometry) == 601, timeout=60)
     assert plant.protocol.stats.timeouts == {T.AUTOPILOT: 0}
     ref = simulate(ore_carrier, GAINS.kp, GAINS.kd, [(0.0, math.radians(30)), (30.0, math.radians(350))], duration)
     heading = np.unwrap([m.position[0] for m in states])
@@ -145,6 +153,14 @@ def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_cont
     np.testing.assert_allclose(heading, ref.heading, rtol=0, atol=1e-9)
     np.testing.assert_allclose([m.position[1] for m in states], ref.rudder, rtol=0, atol=1e-9)
     assert {m.header.frame_id for m in states} == {FRAME}
+    ne = [np.array([100.0, -50.0])]
+    for k in range(len(ref.t) - 1):
+        ne.append(step_position(ne[-1], (ref.heading[k], 0.0), (ref.heading[k + 1], 0.0), 7.0, 0.1, current))
+    assert list(states[0].name[-2:]) == ["north", "east"]
+    np.testing.assert_allclose([m.position[-2:] for m in states], ne, rtol=0, atol=1e-6)
+    np.testing.assert_allclose([m.velocity[-2:] for m in states], np.array(position_rate(ref.heading, 7.0, 0.0, current)).T, rtol=0, atol=1e-9)
+    np.testing.assert_allclose([(m.pose.pose.position.x, m.pose.pose.position.y) for m in odometry], ne, rtol=0, atol=1e-6)
+    assert {(m.header.frame_id, m.child_frame_id) for m in odometry} == {(T.world_frame(GRAPH), FRAME)}
     ex.shutdown()
     for n in (plant.node, ap.node, probe):
         n.destroy_node()

@@ -34,3 +34,13 @@ def test_another_graphs_states_and_alarms_are_not_shown():
     line = board.line()
     assert "t=     1.0 s" in line and "heading 028.6 deg" in line and "rudder   +5.7 deg" in line
     assert "fin" not in line and line.endswith("alarms: none")
+
+
+def test_the_cross_track_error_is_shown_while_the_autopilot_sends_it():
+    board = StatusBoard(FRAME, "rudder")
+    board.state(10_000_000_000, FRAME, {"yaw": (0.0, 0.0), "rudder": (0.0, 0.0)})
+    assert "xte" not in board.line()  # heading mode
+    board.cross_track_error(-12.4)
+    assert "xte    -12 m" in board.line()
+    board.state(12_500_000_000, FRAME, {"yaw": (0.0, 0.0), "rudder": (0.0, 0.0)})
+    assert "xte" not in board.line()  # none for 2.5 s of sim time: back in heading mode

@@ -200,7 +200,7 @@ def log_metrics(log: Path, scenario, info, frame: str, lockstep: bool = True) ->
             ns, state_frame, joints = parse_joint_state(m.data)
         except InvalidMessage:
             continue
-        if state_frame != frame or tuple(joints) != info.joint_names:
+        if state_frame != frame or tuple(joints) != info.state_names:
             continue  # not this plant's (another graph on the same ROS domain): the recorder keeps it, the metrics do not
         rows.append((ns * 1e-9, joints["yaw"][0], joints["yaw"][1], joints[steer][0], joints.get("roll", (np.nan,))[0]))
     if len(rows) < 2:
@@ -266,6 +266,7 @@ def _status_loop(p: Plan, children: list[Child], watch: Watch, t0: float, signal
         node = Node("bridge_status")
         rosenv.subscribe(node, T.STATE, on_state, raw=True)
         rosenv.subscribe(node, T.SET_COURSE, lambda msg: board.set_course(msg.data))
+        rosenv.subscribe(node, T.XTE_M, lambda msg: board.cross_track_error(msg.data))
         rosenv.subscribe(node, T.DIAGNOSTICS, lambda msg: board.diagnostics(msg.header.frame_id, read_diagnostics(msg)))
         view = None
         if foxglove_port is not None:

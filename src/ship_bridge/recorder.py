@@ -36,7 +36,7 @@ from ship_msgs.cdr import CdrError, decode_float64, encode_clock
 from ship_msgs import topics as T
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
-HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray"}
+HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry"}
 _TIME = struct.Struct("<iI")
 #: Messages held until the graph's first state gives the recorder its time (a restarted recorder's first moments).
 MAX_EARLY = 10_000

@@ -31,6 +31,8 @@ class StatusBoard:
     t: float = math.nan
     joints: dict[str, float] = field(default_factory=dict)
     course_deg: float = math.nan
+    cross_track: float = math.nan  # [m], + starboard: the autopilot's, while it follows a route
+    cross_track_t: float = -math.inf  # sim time of the state it came after [s]
     alarms: dict[str, tuple[int, str]] = field(default_factory=dict)  # name -> (level, message), active only
 
     def state(self, ns: int, frame: str, joints: Mapping[str, tuple[float, float]]) -> None:
@@ -44,6 +46,10 @@ class StatusBoard:
         """A ``/bridge/set_course`` [deg]."""
         self.course_deg = course_deg
 
+    def cross_track_error(self, metres: float) -> None:
+        """A ``/bridge/cross_track_error`` [m] (the autopilot sends it once a sim second in track mode)."""
+        self.cross_track, self.cross_track_t = metres, self.t
+
     def diagnostics(self, frame: str, statuses: Iterable[tuple[str, int, str]]) -> None:
         """A ``/diagnostics``: ``[(alarm name, level, message)]``; level OK clears the alarm."""
         if frame != self.frame:
@@ -55,7 +61,7 @@ class StatusBoard:
                 self.alarms[name] = (level, message)
 
     def line(self) -> str:
-        """One line: sim time, heading, set course, steering, roll, fin and the active alarms."""
+        """One line: sim time, heading, set course, steering, roll, fin, cross-track error (track mode) and the active alarms."""
 
         def deg(joint: str, fmt: str = "+6.1f") -> str:
             value = self.joints.get(joint)
@@ -71,6 +77,8 @@ class StatusBoard:
                  f"roll {deg('roll')} deg"]
         if "fin" in self.joints:
             parts.append(f"fin {deg('fin')} deg")
+        if self.t - self.cross_track_t <= 2.0:  # track mode: shown while the autopilot sends it
+            parts.append(f"xte {self.cross_track:+6.0f} m")
         alarms = ", ".join(f"{name} ({Level(level).name})" for name, (level, _) in sorted(self.alarms.items()))
         parts.append(f"alarms: {alarms or 'none'}")
         return "  ".join(parts)

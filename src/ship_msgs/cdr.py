@@ -159,6 +159,29 @@ def header(data: bytes) -> tuple[int, int, str]:
     return sec, nanosec, r.string()
 
 
+_ZERO_COVARIANCE = struct.pack("<36d", *([0.0] * 36))
+
+
+def encode_odometry(ns: int, frame_id: str, child_frame_id: str, position: Sequence[float], orientation: Sequence[float],
+                    linear: Sequence[float], angular: Sequence[float]) -> bytes:
+    """``nav_msgs/msg/Odometry`` stamped ``ns`` [sim ns] as CDR bytes, covariances zero.
+
+    ``position`` (x, y, z), ``orientation`` (x, y, z, w), ``linear`` and ``angular`` (x, y, z):
+    fixed-size arrays of doubles, which CDR writes without a length.
+    """
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    out = bytearray(_LE)
+    out += _TIME.pack(sec, nanosec)
+    _put_string(out, frame_id)
+    _put_string(out, child_frame_id)
+    out += b"\x00" * _pad(len(out) - 4, 8)
+    out += struct.pack("<7d", *position, *orientation)
+    out += _ZERO_COVARIANCE
+    out += struct.pack("<6d", *linear, *angular)
+    out += _ZERO_COVARIANCE
+    return bytes(out)
+
+
 def encode_clock(ns: int) -> bytes:
     """``rosgraph_msgs/msg/Clock`` at ``ns`` [sim ns]."""
     return _LE + _TIME.pack(*divmod(int(ns), 1_000_000_000))

@@ -22,8 +22,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from ship_msgs import cdr
-from ship_msgs.topics import BODY_FRAME, MAX_JOINTS
+from ship_msgs.topics import BODY_FRAME, MAX_JOINTS, WORLD_FRAME
 
+#: Most waypoints a route may have; a longer path is refused unread.
+MAX_WAYPOINTS = 1000
+#: Largest waypoint coordinate accepted [m] (10,000 km: anything beyond is garbage, not a route).
+MAX_WAYPOINT_M = 1e7
 #: Largest course setpoint magnitude accepted [deg]; beyond it a wrap is meaningless in practice.
 MAX_COURSE_DEG = 1e6
 #: Longest quoted value in an error text [characters].
@@ -257,3 +261,65 @@ def diagnostics(ns: int, alarms: Iterable, frame: str = "") -> DiagnosticArray:
 def read_diagnostics(msg: DiagnosticArray) -> list[tuple[str, int, str]]:
     """``[(name, level, message)]`` of a ``/diagnostics`` message."""
     return [(s.name, s.level[0] if isinstance(s.level, (bytes, bytearray)) else int(s.level), s.message) for s in msg.status]
+
+
+def odometry_bytes(ns: int, frame: str, child_frame: str, north: float, east: float, heading: float, roll: float,
+                   surge: float, sway: float, roll_rate: float, yaw_rate: float) -> bytes:
+    """``/ship/odom`` as CDR bytes: position [m] in the NED ``frame``, attitude, body velocities [m/s, rad/s].
+
+    The orientation is the body frame's in the NED frame, rotations z-y-x (heading psi, no pitch,
+    roll phi): ``q = q_z(psi) q_x(phi)`` (Fossen's unit quaternion from Euler angles, theta = 0).
+    """
+    cp, sp = math.cos(0.5 * heading), math.sin(0.5 * heading)
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    return cdr.encode_odometry(ns, frame, child_frame, (north, east, 0.0), (sr * cp, sr * sp, cr * sp, cr * cp),
+                               (surge, sway, 0.0), (roll_rate, 0.0, yaw_rate))
+
+
+def route_message(waypoints: Sequence[Sequence[float]], frame: str = WORLD_FRAME):
+    """A ``/bridge/route`` ``nav_msgs/Path`` of (north, east) waypoints [m] (tools, tests)."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    msg = Path()
+    msg.header.frame_id = frame
+    for north, east in waypoints:
+        pose = PoseStamped()
+        pose.header.frame_id = frame
+        pose.pose.position.x, pose.pose.position.y = float(north), float(east)
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def read_route(msg, frames: Sequence[str]) -> list[tuple[float, float]]:
+    """(north, east) waypoints [m] of a ``/bridge/route`` Path, validated; empty: leave track mode.
+
+    Parameters
+    ----------
+    msg : nav_msgs.msg.Path
+    frames : sequence of str
+        ``header.frame_id`` values accepted (plain ``odom_ned`` and the graph's own).
+
+    Raises
+    ------
+    InvalidMessage
+        Another frame (an ENU ``map`` path would be steered mirrored), too many waypoints, a
+        non-finite or absurd coordinate, or a waypoint's own frame differing from the path's.
+        The route's geometry (legs, turns) is track control's to check.
+    """
+    frame = msg.header.frame_id
+    if frame not in frames:
+        raise InvalidMessage(f"route frame_id must be one of {', '.join(repr(f) for f in frames)} (x north, y east, m), "
+                             f"found {short(frame)}")
+    if len(msg.poses) > MAX_WAYPOINTS:
+        raise InvalidMessage(f"route must have at most {MAX_WAYPOINTS} waypoints, found {len(msg.poses)}")
+    out = []
+    for i, pose in enumerate(msg.poses):
+        if pose.header.frame_id not in ("", frame):
+            raise InvalidMessage(f"route waypoint {i}: frame_id {short(pose.header.frame_id)} differs from the path's {short(frame)}")
+        north, east = float(pose.pose.position.x), float(pose.pose.position.y)
+        if not (math.isfinite(north) and math.isfinite(east) and abs(north) <= MAX_WAYPOINT_M and abs(east) <= MAX_WAYPOINT_M):
+            raise InvalidMessage(f"route waypoint {i} must be finite and within +/-{MAX_WAYPOINT_M:g} m, found ({north!r}, {east!r})")
+        out.append((north, east))
+    return out

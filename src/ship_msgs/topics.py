@@ -152,6 +152,20 @@ def graph_frame(graph_id: str) -> str:
     """
     return f"{graph_id}/{BODY_FRAME}" if graph_id else BODY_FRAME
 
+
+#: The earth-fixed frame of positions: x north, y east, z down (Fossen's n-frame, REP-103's ``_ned``
+#: suffix), origin the scenario's origin, as REP-105's ``odom`` (continuous, no jumps). Routes are given in it.
+WORLD_FRAME = "odom_ned"
+
+
+def world_frame(graph_id: str) -> str:
+    """``header.frame_id`` of the plant's odometry: ``<graph_id>/odom_ned``.
+
+    A route (:data:`ROUTE`) may name this frame or plain :data:`WORLD_FRAME`: routes come from users
+    (``ros2 topic pub``), who need not know the graph's identity.
+    """
+    return f"{graph_id}/{WORLD_FRAME}" if graph_id else WORLD_FRAME
+
 CLOCK = Topic(
     "/clock", "rosgraph_msgs/msg/Clock", PLANT, (AUTOPILOT, STABILIZER, RECORDER),
     "sim time", "", "every control period, before the state of that instant",
@@ -161,8 +175,17 @@ STATE = Topic(
     "name[i] is a degree of freedom or actuator the vessel models; position/velocity in SI: "
     "yaw = gyro heading psi [rad, 0..2pi, NED, clockwise from north] and psi_dot [rad/s]; "
     "rudder = rudder angle [rad, + to starboard turn] and rate [rad/s]; cruise ship adds roll "
-    "(phi [rad, + starboard down], p [rad/s]), sway (v [m/s]), fin and pod angles [rad]",
+    "(phi [rad, + starboard down], p [rad/s]), sway (v [m/s]), fin and pod angles [rad]; both end with "
+    "north and east (position [m] in odom_ned, velocity over ground [m/s], current included)",
     BODY_FRAME, "every control period (ore carrier 10 Hz sim time)",
+)
+ODOMETRY = Topic(
+    "/ship/odom", "nav_msgs/msg/Odometry", PLANT, (RECORDER,),
+    "pose.position x = north, y = east [m], z = 0, in header.frame_id <graph>/odom_ned (NED); orientation = the "
+    "body frame's attitude in it (heading psi about z down, roll phi about x forward; no pitch); twist in "
+    "child_frame_id <graph>/base_link_frd: linear x = surge u, y = sway v [m/s] through the water, angular x = p, "
+    "z = r [rad/s]; covariances zero (simulated truth)",
+    WORLD_FRAME, "every control period",
 )
 RUDDER_COMMAND = Topic(
     "/autopilot/rudder_command", "sensor_msgs/msg/JointState", AUTOPILOT, (PLANT, RECORDER),
@@ -198,6 +221,25 @@ RUDDER_DEG = Topic(
     "/bridge/rudder_angle", "std_msgs/msg/Float64", PLANT, (RECORDER,),
     "steering angle (rudder; pod on the cruise ship), deg, + turns to starboard (human edge)", "", "once per sim second",
 )
+ROUTE = Topic(
+    "/bridge/route", "nav_msgs/msg/Path", "user", (AUTOPILOT, RECORDER),
+    "waypoints of a track to follow: poses[i].pose.position x = north, y = east [m] in header.frame_id odom_ned "
+    "(or <graph>/odom_ned), 2..1000 waypoints (orientations and stamps ignored); an empty path leaves track mode",
+    WORLD_FRAME, "on demand", Qos(depth=10, durability=Durability.VOLATILE),
+)
+COG_DEG = Topic(
+    "/bridge/course_over_ground", "std_msgs/msg/Float64", PLANT, (RECORDER,),
+    "course over ground, compass deg 0..360 (human edge)", "", "once per sim second",
+)
+SOG_KN = Topic(
+    "/bridge/speed_over_ground", "std_msgs/msg/Float64", PLANT, (RECORDER,),
+    "speed over ground, kn (human edge)", "", "once per sim second",
+)
+XTE_M = Topic(
+    "/bridge/cross_track_error", "std_msgs/msg/Float64", AUTOPILOT, (RECORDER,),
+    "cross-track error to the active leg, m, + to starboard of the track (human edge)", "",
+    "once per sim second while a route is followed",
+)
 ROLL_DEG = Topic(
     "/bridge/roll_angle", "std_msgs/msg/Float64", PLANT, (RECORDER,),
     "roll angle, deg, + starboard down (human edge)", "", "once per sim second, where the vessel models roll",
@@ -206,7 +248,7 @@ ROLL_DEG = Topic(
 DIAGNOSTICS = Topic(
     "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),
     "alarms: status[i].name = <node>/<alarm> (off_heading, gyro_timeout, command_timeout, rejected_input, "
-    "no_valid_gains, controller_lost), level OK/WARN/ERROR, message text, values key/value details",
+    "no_valid_gains, controller_lost; in track mode cross_track, course_difference, wheel_over_pre_warning, end_of_track), level OK/WARN/ERROR, message text, values key/value details",
     "", "when an alarm is raised or cleared, repeated every 10 s of sim time while active", Qos(depth=100),
 )
 
@@ -219,9 +261,12 @@ PARAMETER_EVENTS = Topic(
 
 #: Every topic of the contract, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (
-    CLOCK, COURSE_SETPOINT, STATE, RUDDER_COMMAND, STABILIZER_COMMAND, SET_COURSE, WAVE_ELEVATION, HEADING_DEG, RUDDER_DEG, ROLL_DEG,
-    DIAGNOSTICS, PARAMETER_EVENTS,
+    CLOCK, COURSE_SETPOINT, ROUTE, STATE, ODOMETRY, RUDDER_COMMAND, STABILIZER_COMMAND, SET_COURSE, WAVE_ELEVATION, HEADING_DEG,
+    RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, DIAGNOSTICS, PARAMETER_EVENTS,
 )
+
+#: Joints the plant appends to every vessel's in ``/ship/state``: position [m] in odom_ned and velocity over ground [m/s].
+POSITION_JOINTS = ("north", "east")
 
 #: In a controller's ``owns``: the vessel's steering actuator (``rudder`` on the ore carrier, ``pod`` on the cruise ship).
 STEERING = "<steering>"

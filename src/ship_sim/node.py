@@ -19,14 +19,15 @@ from typing import Optional, Sequence
 
 from ship_base.alarms import AlarmName, Level, Throttle
 from ship_base.config import ConfigError, setting
-from ship_base.units import NS
+from ship_base.units import KNOT, NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_sim.lockstep import Finished, Integrate, Log, PlantProtocol, PlantRun, PublishState, SendCourse, StartLive
+from ship_sim.position import NO_CURRENT, Current, position_rate, step_position
 from ship_sim.scenario import RunSpec, load_run
-from ship_sim.vessel import Vessel, VesselInfo, load_vessel, vessel_info
+from ship_sim.vessel import Vessel, VesselContext, VesselInfo, load_vessel, vessel_info
 
-HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle: once per sim second
+HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle, course and speed over ground: once per sim second
 COMMAND_ABSURD = math.pi / 2  # any command beyond 90 deg is garbage, not a saturating order [rad]
 DOMAIN_LOOK = 1.5  # wall s the plant listens for another graph's states before it may start
 
@@ -45,15 +46,21 @@ class PlantNode:
     readers : tuple of str
         Nodes that must read ``/ship/state`` before the run starts (the controllers, the recorder).
     sea : dict, optional
-        The scenario's ``seed`` and its ``waves`` / ``yaw_disturbance`` (raw YAML): they become ROS
-        parameters (:func:`sea_params`); a change puts the new sea in at the next step. None: no
-        parameters (tests).
+        The scenario's ``seed``, its ``waves`` / ``yaw_disturbance`` and ``current`` (raw YAML): they
+        become ROS parameters (:func:`sea_params`); a change puts the new sea in at the next step.
+        None: no parameters (tests).
+    start : tuple of float
+        (north, east) at t = 0 [m].
+    current : Current
+        The ocean current at the start (a ``current.*`` parameter changes it).
     context : rclpy.Context, optional
         A private context (tests); the default context otherwise.
     """
 
     def __init__(self, vessel: Vessel, run: PlantRun, info: VesselInfo, graph_id: str, readers: Sequence[str] = (),
-                 sea: Optional[dict] = None, context=None):
+                 sea: Optional[dict] = None, context=None, start: tuple[float, float] = (0.0, 0.0), current: Current = NO_CURRENT):
+        import numpy as np
+
         from rclpy.node import Node
 
         from ship_msgs import convert
@@ -63,26 +70,37 @@ class PlantNode:
         self.node = Node(T.PLANT, context=context)
         self.log = self.node.get_logger()
         self.frame = T.graph_frame(graph_id)
+        self.world = T.world_frame(graph_id)
         self.readers = set(readers) | set(run.controllers)
         self._own_clock_readers = int(T.RECORDER in self.readers)
         owned = {role: info.actuators_of(role) for role in T.CONTROLLERS}
         self.protocol = PlantProtocol(run, vessel.sample_period, vessel.command_names, owned, time.monotonic())
         self.x = vessel.initial_state(run.initial_heading)
         self.u = (0.0,) * len(vessel.command_names)  # the commands in force (actuator rates in the state)
+        # position: kinematics after each period, outside the vessel's dynamics (ship_sim.position)
+        self.surge = info.speed
+        self.current = current
+        self._new_current: Optional[Current] = None
+        self.north_east = np.array(start, dtype=float)
         self.done = False
         self._throttle = Throttle()
         self._bounds = {n: COMMAND_ABSURD for n in vessel.command_names}
         names = vessel.joint_names
-        self.joint_names = names
+        self.joint_names = names + T.POSITION_JOINTS
         self.i_yaw = names.index("yaw")
         self.i_steer = names.index(vessel.steering_joint)
         self.i_roll = names.index("roll") if "roll" in names else None  # roll only where the vessel models it
+        self.i_sway = names.index("sway") if "sway" in names else None  # the Nomoto model has no sway
+        self._psi_v = self._heading_sway(0.0, self.x)
         pub = lambda topic: rosenv.publisher(self.node, topic)  # noqa: E731
         self.pub_state = pub(T.STATE)
         self.pub_clock = pub(T.CLOCK)
         self.pub_heading = pub(T.HEADING_DEG)
         self.pub_rudder = pub(T.RUDDER_DEG)
         self.pub_roll = pub(T.ROLL_DEG) if self.i_roll is not None else None
+        self.pub_odom = pub(T.ODOMETRY)
+        self.pub_cog = pub(T.COG_DEG)
+        self.pub_sog = pub(T.SOG_KN)
         self.pub_wave = pub(T.WAVE_ELEVATION) if hasattr(vessel, "wave_elevation") else None
         self.pub_setpoint = pub(T.COURSE_SETPOINT)
         self.pub_diag = pub(T.DIAGNOSTICS)
@@ -97,10 +115,12 @@ class PlantNode:
         self._new_vessel: Optional[Vessel] = None  # a sea a parameter asked for, for the next step
         self.seas = 0
         self.params: Optional[params.ParamSet] = None
+        self._context: Optional[VesselContext] = None  # the sea the parameters put in service
         if sea is None:
             self.node.add_on_set_parameters_callback(rosenv.parameter_guard())
         else:
             self.params = params.ParamSet(sea_params(info), sea_mapping(info, sea), context_from, self._resea, clock=lambda: self.protocol.t)
+            self._context = context_from(self.params.mapping).context
             params.declare(self.node, self.params)
             for name, value, what in (("vessel", info.name, "the vessel"), ("mode", "lockstep" if run.lockstep else "live", "lockstep or live"),
                                       ("rtf", float(run.rtf), "real-time factor of a live run"), ("graph_id", graph_id, "this graph's identity")):
@@ -123,8 +143,13 @@ class PlantNode:
                 if self._new_vessel is not None:  # the sea a parameter asked for, from this step on
                     self.vessel, self._new_vessel = self._new_vessel, None
                     self.seas += 1
+                if self._new_current is not None:
+                    self.current, self._new_current = self._new_current, None
                 self.x = self.vessel.step(d.t_ns / NS, self.x, d.u)
                 self.u = d.u
+                end = self._heading_sway(d.t_ns / NS + self.vessel.sample_period, self.x)
+                self.north_east = step_position(self.north_east, self._psi_v, end, self.surge, self.vessel.sample_period, self.current)
+                self._psi_v = end
             elif isinstance(d, PublishState):
                 self._publish_state(d.t_ns)
             elif isinstance(d, SendCourse):
@@ -149,14 +174,28 @@ class PlantNode:
         else:
             self.log.error(text)
 
+    def _heading_sway(self, t: float, x) -> tuple[float, float]:
+        """(psi [rad], v [m/s]) of state ``x``: what the position kinematics need."""
+        position, velocity = self.vessel.joint_state(t, x, self.u)
+        return float(position[self.i_yaw]), 0.0 if self.i_sway is None else float(velocity[self.i_sway])
+
     def _publish_state(self, t_ns: int) -> None:
         self.cpu.tick()
         t = t_ns / NS
         position, velocity = self.vessel.joint_state(t, self.x, self.u)
         position = position.tolist()
+        velocity = velocity.tolist()
+        psi, sway = position[self.i_yaw], 0.0 if self.i_sway is None else velocity[self.i_sway]
+        north_dot, east_dot = position_rate(psi, self.surge, sway, self.current)
         position[self.i_yaw] %= 2 * math.pi  # published heading is compass-wrapped; the model keeps it unwrapped
+        north, east = float(self.north_east[0]), float(self.north_east[1])
+        position += (north, east)
+        velocity += (north_dot, east_dot)
         # the state first: the controllers start on it while the plant publishes the rest (log times are stamps)
         self.pub_state.publish(self.conv.joint_state_bytes(t_ns, self.frame, self.joint_names, position, velocity))
+        roll, roll_rate = (0.0, 0.0) if self.i_roll is None else (position[self.i_roll], velocity[self.i_roll])
+        self.pub_odom.publish(self.conv.odometry_bytes(t_ns, self.world, self.frame, north, east, position[self.i_yaw], roll,
+                                                       self.surge, sway, roll_rate, velocity[self.i_yaw]))
         if self.pub_clock.get_subscription_count() > self._own_clock_readers:  # the recorder logs /clock from the state
             self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))
         if self.pub_wave is not None:
@@ -166,6 +205,8 @@ class PlantNode:
             self.pub_rudder.publish(self.conv.degrees_bytes(position[self.i_steer]))
             if self.pub_roll is not None:
                 self.pub_roll.publish(self.conv.degrees_bytes(position[self.i_roll]))
+            self.pub_cog.publish(self.conv.degrees_bytes(math.atan2(east_dot, north_dot), wrap=True))
+            self.pub_sog.publish(self.conv.cdr.encode_float64(math.hypot(north_dot, east_dot) / KNOT))
 
     # ---- events --------------------------------------------------------------------------
     def _connected(self) -> bool:
@@ -220,16 +261,21 @@ class PlantNode:
         if math.isfinite(course):
             self._do(self.protocol.announced(time.monotonic(), course))
 
-    def _resea(self, context) -> None:
-        """A new sea or disturbance, in force from the next step.
+    def _resea(self, sea: "PlantSea") -> None:
+        """A new sea, disturbance or current, in force from the next step.
 
         Realised here, in the parameter callback (some 2 ms for an irregular sea of 400 components,
         its caches warmed by one step): the change is in force from the step after ``ros2 param set``
-        returns, at any real-time factor; a live run catches up the few milliseconds.
+        returns, at any real-time factor; a live run catches up the few milliseconds. A change of
+        the current alone keeps the vessel (and its sea) as it is.
         """
         from ship_sim.vessel import MODELS
 
-        vessel = MODELS[self.info.model].disturbed(self.vessel, context)
+        self._new_current = sea.current
+        if sea.context == self._context:
+            return
+        self._context = sea.context
+        vessel = MODELS[self.info.model].disturbed(self.vessel, sea.context)
         vessel.step(0.0, vessel.initial_state(), (0.0,) * len(vessel.command_names))  # build the period map here, not mid-step
         self._new_vessel = vessel
 
@@ -246,7 +292,9 @@ def sea_params(info: VesselInfo) -> tuple:
     from ship_sim.ore_carrier import YawDisturbance
     from ship_sim.vessel import MODELS
 
-    out = [params.Param("seed", "seed of the sea's (or the yaw disturbance's) random phases", kind=int, within=_Seed)]
+    out = [params.Param("seed", "seed of the sea's (or the yaw disturbance's) random phases", kind=int, within=_Seed),
+           params.Param("current.speed_kn", "speed of the uniform ocean current [kn]; 0: none", within=Current),
+           params.Param("current.direction_deg", "direction the current sets towards [deg, compass: 90 sets east]", within=Current)]
     if "waves" not in MODELS[info.model].unsupported:
         out += [params.Param("waves.kind", "none, regular or irregular (ITTC spectrum)", kind=str),
                 params.Param("waves.significant_height_m", "significant wave height Hs of the irregular sea [m]", within=WavesConfig),
@@ -265,7 +313,7 @@ def sea_mapping(info: VesselInfo, scenario: dict) -> dict:
     """The plant's run-time mapping from the scenario's raw YAML (absent sections as their defaults: calm, no disturbance)."""
     from ship_sim.vessel import MODELS
 
-    mapping: dict = {"seed": int(scenario.get("seed", 0))}
+    mapping: dict = {"seed": int(scenario.get("seed", 0)), "current": {"speed_kn": 0.0, "direction_deg": 0.0, **(scenario.get("current") or {})}}
     if "waves" not in MODELS[info.model].unsupported:
         mapping["waves"] = {"kind": "none", "significant_height_m": 3.25, "modal_period_s": 9.7, "direction_deg": 90.0,
                             "amplitude_m": 1.0, "frequency_rad_s": 0.3, **(scenario.get("waves") or {})}
@@ -274,20 +322,28 @@ def sea_mapping(info: VesselInfo, scenario: dict) -> dict:
     return mapping
 
 
-def context_from(mapping: dict):
-    """The vessel context of the plant's run-time mapping (a kind ``none``, a std of 0: none)."""
+@dataclass(frozen=True)
+class PlantSea:
+    """What the plant's run-time parameters set: the vessel's sea or disturbance, and the current."""
+
+    context: VesselContext
+    current: Current
+
+
+def context_from(mapping: dict) -> PlantSea:
+    """The sea of the plant's run-time mapping (a kind ``none``, a std of 0: none)."""
     from ship_base.config import load
     from ship_sim.cruise.params import WavesConfig
     from ship_sim.ore_carrier import YawDisturbance
-    from ship_sim.vessel import VesselContext
 
     waves = mapping.get("waves")
     yaw = mapping.get("yaw_disturbance")
-    return VesselContext(
+    context = VesselContext(
         seed=load(_Seed, {"seed": mapping.get("seed", 0)}, "plant").seed,
         waves=None if not waves or waves.get("kind") == "none" else load(WavesConfig, waves, "waves"),
         yaw_disturbance=None if not yaw or not yaw.get("std_deg_s") else load(YawDisturbance, yaw, "yaw_disturbance"),
     )
+    return PlantSea(context, load(Current, mapping.get("current") or {}, "current"))
 
 
 @dataclass(frozen=True)
@@ -328,7 +384,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     sea = read_yaml(args.run)["scenario"]
     try:
-        plant = rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers), sea=sea), ros_args,
+        s = spec.scenario
+        plant = rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, tuple(args.readers), sea=sea, start=s.start_position,
+                                                  current=s.current or NO_CURRENT), ros_args,
                                 done_attr="done", stats=args.stats)
     except ConfigError as exc:  # a parameters file with a bad value
         print(f"plant: {exc}", file=sys.stderr)

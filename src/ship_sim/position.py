@@ -11,9 +11,17 @@ forces: the ship's velocity over ground is its velocity relative to the water pl
 
 NED: x north, y east, heading psi clockwise from north; surge u forward, sway v positive to
 starboard, both relative to the water (the cruise ship and the ore carrier have a constant forward
-speed U; the ore carrier's Nomoto model has no sway, v = 0). The plant adds north and east to its
-state and integrates them with its RK4: :func:`position_rate` works element-wise on arrays, and
-:func:`derivatives` has the ``f(t, x, u, params)`` form of :mod:`ship_sim.integrate`.
+speed U; the ore carrier's Nomoto model has no sway, v = 0). :func:`position_rate` works
+element-wise on arrays, and :func:`derivatives` has the ``f(t, x, u, params)`` form of
+:mod:`ship_sim.integrate`.
+
+**In the plant**, position is an output of the motion, not a state of the dynamics: a uniform
+current moves the water and the ship with it and changes no hydrodynamic force (the models are
+written in velocities relative to the water), so the vessel models stay as they are and the plant
+advances north and east after each control period with :func:`step_position`, the trapezoidal rule
+on the rates at the period's two ends (second order: at the cruise ship's 20 deg/min the heading
+moves 0.6 mrad in a 0.1 s period, and the rule's error per period is of order U h (r h)^2 / 12,
+under a micrometre).
 """
 
 from __future__ import annotations
@@ -124,3 +132,29 @@ def course_speed_over_ground(psi, u, v, current: Current = NO_CURRENT):
     """
     north_dot, east_dot = position_rate(psi, u, v, current)
     return np.arctan2(east_dot, north_dot) % (2.0 * np.pi), np.hypot(north_dot, east_dot)
+
+
+def step_position(north_east: np.ndarray, start: tuple[float, float], end: tuple[float, float], surge: float, dt: float,
+                  current: Current = NO_CURRENT) -> np.ndarray:
+    """Position after one control period, the trapezoidal rule on :func:`position_rate`.
+
+    Parameters
+    ----------
+    north_east : ndarray, shape (2,)
+        (north, east) at the period's start [m].
+    start, end : tuple of float
+        ``(psi, v)``, heading [rad] and sway velocity [m/s], at the period's start and end.
+    surge : float
+        Surge velocity through the water u [m/s], constant over the period.
+    dt : float
+        Period [s].
+    current : Current
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        (north, east) at the period's end [m].
+    """
+    n0, e0 = position_rate(start[0], surge, start[1], current)
+    n1, e1 = position_rate(end[0], surge, end[1], current)
+    return np.asarray(north_east, dtype=float) + 0.5 * dt * np.array([n0 + n1, e0 + e1])

@@ -22,6 +22,8 @@ from ship_msgs import topics as T
 from ship_base.units import DEG
 from ship_sim.cruise.params import WavesConfig
 from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.position import Current
+from ship_sim.route import Route, TrackError
 from ship_sim.vessel import ControllerName, VesselContext, vessel_info
 
 
@@ -31,6 +33,14 @@ class SetpointEvent:
 
     time: float = setting("time_s", lo=0.0, expect="a time in s from the start")
     course: float = setting("course_deg", scale=DEG, lo=-1e6, hi=1e6, expect="a compass course in deg")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A position in the NED plane [m] (YAML ``north_m``, ``east_m``): a waypoint, or the ship's start."""
+
+    north: float = setting("north_m", lo=-1e7, hi=1e7, expect="a north position in m")
+    east: float = setting("east_m", lo=-1e7, hi=1e7, expect="an east position in m")
 
 
 @dataclass(frozen=True)
@@ -61,6 +71,13 @@ class Scenario:
         Sea state (cruise ship); None for calm water.
     speed_kn : float or None
         Ship speed [kn] where the vessel model is speed dependent (cruise ship: 7 or 23).
+    initial_position : Waypoint or None
+        The ship's position at t = 0 (north, east) [m]; None: the origin.
+    current : Current or None
+        A uniform ocean current (YAML ``speed_kn``, ``direction_deg`` it sets towards); None: none.
+    route : tuple of Waypoint
+        Waypoints of a track to follow from t = 0 (the autopilot's track mode); empty: heading
+        mode, steered by ``setpoints``. A route and setpoints exclude each other.
     stabilizer : str
         Stabilizer design file in ``config/stabilizer``; default the vessel's.
     autopilot : str
@@ -84,6 +101,9 @@ class Scenario:
     yaw_disturbance: Optional[YawDisturbance] = setting("yaw_disturbance", default=None)
     waves: Optional[WavesConfig] = setting("waves", default=None)
     speed_kn: Optional[float] = setting("speed_kn", lo=0.0, hi=40.0, expect="a ship speed in kn", default=None)
+    initial_position: Optional[Waypoint] = setting("initial_position", default=None)
+    current: Optional[Current] = setting("current", default=None)
+    route: tuple[Waypoint, ...] = setting("route", default=())
     parameters: tuple[str, ...] = setting("parameters", expect="parameters files (ros2 param dumps of the nodes)", default=())
     name: str = setting("name", default="scenario")
 
@@ -100,6 +120,23 @@ class Scenario:
             raise ConfigError(f"controllers: expected each controller once, found {list(self.controllers)}")
         for path in self.parameters:
             check_parameters_file(Path(path))
+        if self.route:
+            if self.setpoints:
+                raise ConfigError("route: a scenario follows a route or a setpoint schedule; found both (remove setpoints or route)")
+            try:
+                self.track_route()
+            except TrackError as exc:
+                raise ConfigError(str(exc)) from None
+
+    def track_route(self) -> Optional[Route]:
+        """The route as track control takes it, or None (no route)."""
+        return Route([(w.north, w.east) for w in self.route]) if self.route else None
+
+    @property
+    def start_position(self) -> tuple[float, float]:
+        """(north, east) at t = 0 [m]."""
+        p = self.initial_position
+        return (0.0, 0.0) if p is None else (p.north, p.east)
 
     def vessel_context(self) -> VesselContext:
         """What this scenario adds to its vessel file."""

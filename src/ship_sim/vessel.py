@@ -130,6 +130,9 @@ class VesselInfo:
         Paper 1's resistance coefficients, where the vessel has them.
     speed_kn : float or None
         Forward speed [kn] where the model is speed dependent.
+    speed : float
+        Surge speed through the water U [m/s] (constant in both models): the plant's position
+        kinematics and track control's wheel-over planning use it.
     bridge : BridgeDefaults
     params : object
         The validated parameters dataclass of the file.
@@ -145,8 +148,14 @@ class VesselInfo:
     time_scale: float
     energy_loss: Any
     speed_kn: Optional[float]
+    speed: float
     bridge: BridgeDefaults
     params: Any
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The joints of this vessel's ``/ship/state``: the model's, then the plant's position (north, east)."""
+        return self.joint_names + T.POSITION_JOINTS
 
     @property
     def models_roll(self) -> bool:
@@ -186,7 +195,8 @@ def _ore_carrier_info(data: dict[str, Any], where: str, name: str, speed_kn: Opt
         raise ConfigError(f"{where} the ore carrier of paper 1 has no speed_kn model (its speed is speed_m_s in the vessel file)")
     p = load(OreCarrierParams, data, where)
     return p, dict(joint_names=JOINT_NAMES, command_names=("rudder",), steering_joint="rudder", steering_limit=p.steering.angle_limit,
-                   sample_period=p.sample_period, time_scale=p.time_scale, energy_loss=p.energy_loss, speed_kn=None)
+                   sample_period=p.sample_period, time_scale=p.time_scale, energy_loss=p.energy_loss, speed_kn=None,
+                   speed=p.speed)
 
 
 def _cruise_ship_info(data: dict[str, Any], where: str, name: str, speed_kn: Optional[float]) -> tuple[Any, dict[str, Any]]:
@@ -196,7 +206,7 @@ def _cruise_ship_info(data: dict[str, Any], where: str, name: str, speed_kn: Opt
     p = load(CruiseShipParams, data if speed_kn is None else {**data, "speed_kn": speed_kn}, where)
     return p, dict(joint_names=JOINT_NAMES, command_names=COMMAND_NAMES, steering_joint=STEERING_JOINT, steering_limit=p.pods.angle_limit,
                    sample_period=p.sample_period, time_scale=p.hull.length / p.speed if p.speed > 0 else float("inf"),
-                   energy_loss=None, speed_kn=p.speed / KNOT)
+                   energy_loss=None, speed_kn=p.speed / KNOT, speed=p.speed)
 
 
 def _build_ore_carrier(info: VesselInfo, ctx: VesselContext, where: str) -> Vessel:
