@@ -18,6 +18,9 @@ bias SECONDS          {name: [rudder], position: [0.6]} on /stabilizer/command a
                       half with the graph's own frame_id copied from /ship/state
 states                states of another graph, and one with this graph's frame_id and a stamp 500 s ahead
 flood N VALUE         N copies of one setpoint as fast as they go (a history of N: the burst is kept whole)
+route FRAME N,E ...   what ``ros2 topic pub --once -w 2 --keep-alive 1 /bridge/route nav_msgs/msg/Path "{header:
+                      {frame_id: FRAME}, poses: [{pose: {position: {x: N, y: E}}}, ...]}"`` does: wait for both
+                      readers (the autopilot and the recorder; no node relays a route), publish once, linger 1 s
 """
 
 from __future__ import annotations
@@ -218,6 +221,24 @@ def flood(node, n: int, value: float) -> dict:
     return {"setpoints": n, "wall_s": wall}
 
 
+def route(node, frame: str, waypoints: list[str]) -> dict:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    msg = Path()
+    msg.header.frame_id = frame
+    for text in waypoints:
+        north, east = (float(v) for v in text.split(","))
+        pose = PoseStamped()
+        pose.pose.position.x, pose.pose.position.y = north, east
+        msg.poses.append(pose)
+    pub = node.create_publisher(Path, "/bridge/route", DEFAULT)
+    wait_matched(node, pub, 2)
+    pub.publish(msg)
+    time.sleep(1.0)  # --keep-alive 1, as for the order
+    return {"waypoints": len(waypoints)}
+
+
 def main() -> None:
     mode, args = sys.argv[1], sys.argv[2:]
     rclpy.init()
@@ -237,6 +258,8 @@ def main() -> None:
             out = states(node)
         elif mode == "flood":
             out = flood(node, int(args[0]), float(args[1]))
+        elif mode == "route":
+            out = route(node, args[0], args[1:])
         else:
             raise SystemExit(f"unknown mode {mode}")
         print(json.dumps(out), flush=True)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ship_autopilot.track import (LosParams, Route, TrackAlarm, TrackError, TrackLimits, TrackPilot, check_route, cross_track,
+from ship_autopilot.track import (INTEGRAL_BAND, LosParams, Route, TrackAlarm, TrackError, TrackLimits, TrackPilot, check_route, cross_track,
                                   heading_setpoint, ilos_rate, los_course, wheel_over_distance)
 from ship_base.config import ConfigError, load
 from ship_base.units import DEG, DEG_PER_MIN, KNOT, wrap_to_pi
@@ -132,10 +132,10 @@ def _zigzag(seed=7, n_legs=6, length=5000.0):
 
 def test_zigzag_passes_every_waypoint_in_order_and_ends_the_track():
     route, turns = _zigzag()
-    lag = 20.0
+    lag = 10.0  # planned; this kinematic ship turns at its full rate at once and lags 20 s only on the approach
     params = LosParams(1000.0, 0.0, R_TURN, lag)
     check_route(route, params, U)
-    pilot, ds, pos = sail(route, params, t_end=route.n_legs * 5000.0 / U + 600.0, lag=lag)
+    pilot, ds, pos = sail(route, params, t_end=route.n_legs * 5000.0 / U + 600.0, lag=20.0)
     switches = [k for k, d in enumerate(ds) if d.switched]
     assert [ds[k].leg for k in switches] == list(range(1, route.n_legs))  # one leg at a time, in order
     for k, leg in zip(switches, range(1, route.n_legs)):
@@ -147,7 +147,7 @@ def test_zigzag_passes_every_waypoint_in_order_and_ends_the_track():
         assert old.length - cross_track(old, *pos[k])[0] <= d_wo < old.length - cross_track(old, *pos[k - 1])[0]
         assert ds[k].e_int == 0.0 and ds[k - 1].wheel_over_pre_warning and not ds[k].wheel_over_pre_warning
     # the ship turns on (just outside) the planned circle: it passes each corner at about the apex distance
-    # R (1/cos(dchi/2) - 1); measured 54-91 m farther out with a 20 s lag, and never overshoots a new leg
+    # R (1/cos(dchi/2) - 1); measured 25-44 m farther out (0 with no planned lag), and never overshoots a new leg
     for k in range(1, route.n_legs):
         apex = U / R_TURN * (1 / math.cos(turns[k - 1] / 2) - 1)
         passing = np.min(np.hypot(*(pos - route.waypoints[k]).T))
@@ -250,4 +250,6 @@ def test_the_integral_restarts_on_each_leg():
     k = next(k for k, d in enumerate(ds) if d.switched)
     assert ds[k - 1].e_int * U / 4 == pytest.approx(500.0 * current.speed / math.sqrt(U**2 - current.speed**2), rel=0.05)
     assert ds[k].e_int == 0.0 and ds[k].leg == 1
-    assert ds[k + 1].e_int != 0.0
+    # it waits out the turn (the course set to the new leg's) and the approach, then builds again near the line
+    resumed = next(j for j in range(k, len(ds)) if ds[j].e_int != 0.0)
+    assert resumed > k + 1 and abs(ds[resumed].cross_track) < INTEGRAL_BAND * 500.0

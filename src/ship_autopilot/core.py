@@ -18,6 +18,13 @@ state that failed validation) and returns what to publish. The rules (README, fa
   goes straight instead of circling on a held helm). Sim time is the states' own stamps: no
   ``/clock`` is read, so no message on it can stop or steer the autopilot.
 - Every state on the timeline is answered (lockstep waits for it), stamped with the state's stamp.
+- **Track mode** (:mod:`ship_autopilot.track`): a route puts the autopilot on track control. Each
+  state's position (the ``north``/``east`` joints) goes to the :class:`~ship_autopilot.track.TrackPilot`,
+  whose course setpoint becomes the heading the PD steers, through the same course reference. The
+  drift is the integral's to take up (ILOS): a measured crab angle would put the sway's wave-frequency
+  part on the heading order. The leg's course is announced at the start and at each wheel-over,
+  so the console holds it; the console's re-send of that course keeps track mode, and any other
+  course order, or an empty route, leaves it (heading mode on the course ordered, or held).
 """
 
 from __future__ import annotations
@@ -28,9 +35,10 @@ from typing import Optional
 
 from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
+from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, check_route
 from ship_base.alarms import AlarmName, Level
 from ship_base.stamps import Timeline
-from ship_base.units import NS, wrap_to_pi
+from ship_base.units import NS, same_angle, wrap_to_pi
 
 ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in force before engaging (default)
 MAX_GAP = 60.0  # s of sim time between consecutive gyro states before a stamp is an outlier
@@ -82,6 +90,17 @@ class Reply:
     command: Optional[float] = None  # steering command [rad]
     stamp_ns: int = 0
     announce: Optional[float] = None  # course now steered [rad], when it changed
+    cross_track: Optional[float] = None  # track mode: cross-track error to the active leg [m], + to starboard
+
+
+@dataclass(frozen=True)
+class Nav:
+    """Position and velocity over ground of one state (the ``north``/``east`` joints) [m, m/s], NED."""
+
+    north: float
+    east: float
+    north_dot: float
+    east_dot: float
 
 
 class AutopilotCore:
@@ -99,10 +118,13 @@ class AutopilotCore:
     engage_wait : float
         Wall seconds to wait, once connected, for the course in force before engaging on the
         present heading.
+    speed : float or None
+        The ship's speed through the water [m/s], to check that a route's turns can be sailed
+        (:func:`~ship_autopilot.track.check_route`); None: routes are not checked.
     """
 
     def __init__(self, gains: Optional[PDGains], steering_limit: float, config: AutopilotConfig = AutopilotConfig(),
-                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT):
+                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None):
         self.gains = gains
         self.limit = steering_limit
         self.config = config
@@ -118,6 +140,10 @@ class AutopilotCore:
         self._matched_at: Optional[float] = None
         self._resync_at: Optional[float] = None
         self._foreign_at: Optional[float] = None
+        self.speed = speed
+        self.track: Optional[TrackPilot] = None
+        self._track_course: Optional[float] = None  # the leg course last announced in track mode [rad]
+        self._track_started = False  # the first state of a new route is still to come
         if gains is None:
             self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
 
@@ -144,20 +170,87 @@ class AutopilotCore:
 
     # ---- course --------------------------------------------------------------------------
     def set_course(self, course: float) -> Reply:
-        """A valid setpoint [rad, 0..2 pi): in force at once; announced when it changed."""
+        """A valid setpoint [rad, 0..2 pi): in force at once; announced when it changed.
+
+        In track mode, the leg course it announced (the console's re-send) keeps the track; any
+        other course leaves track mode for heading mode on that course.
+        """
+        if self.track is not None:
+            if self._track_course is not None and same_angle(course, self._track_course):
+                return Reply()
+            self._leave_track(f"course {math.degrees(course):.1f} deg ordered")
         changed = self.setpoint is None or abs(course - self.setpoint) > 1e-12
         self.setpoint = course
         if self.heading is not None:
             self.sup.on_setpoint(float(wrap_to_pi(self.heading - course)))
         return Reply(announce=course if changed else None)
 
+    # ---- track ---------------------------------------------------------------------------
+    def set_route(self, waypoints) -> Reply:
+        """A route of (north, east) waypoints [m]: track mode from the next state; empty: leave track mode.
+
+        A route this autopilot cannot sail (no track settings, two waypoints alike, a turn with no
+        room for its wheel-over) is counted, alarmed and ignored: the mode and course stay.
+        """
+        if len(waypoints) == 0:
+            if self.track is not None:
+                self._leave_track("empty route")
+                return Reply(announce=self.setpoint)
+            return Reply()
+        params = self.config.track
+        if params is None:
+            self.reject("route", "this autopilot's settings have no track block (track control not configured)")
+            return Reply()
+        try:
+            route = Route(waypoints)
+            if self.speed is not None:
+                check_route(route, params, self.speed)
+        except TrackError as exc:
+            self.reject("route", str(exc))
+            return Reply()
+        self._clear_track_alarms("new route")
+        self.track = TrackPilot(route, params, self.config.track_limits, panel=self.panel)
+        self._track_course = None
+        self._track_started = True
+        return Reply()
+
+    def _leave_track(self, why: str) -> None:
+        self.track = None
+        self._track_course = None
+        self._clear_track_alarms(f"track mode left: {why}")
+
+    def _clear_track_alarms(self, why: str) -> None:
+        for name in (TrackAlarm.CROSS_TRACK, TrackAlarm.COURSE_DIFFERENCE, TrackAlarm.WHEEL_OVER_PRE_WARNING, TrackAlarm.END_OF_TRACK):
+            self.panel.clear(name, why)
+
+    def _guide(self, now: float, nav: Nav) -> tuple[Optional[float], float]:
+        """Track control at one state: (leg course to announce or None, cross-track error [m]); sets the setpoint."""
+        assert self.track is not None
+        cog = math.atan2(nav.east_dot, nav.north_dot) % (2 * math.pi)
+        sog = math.hypot(nav.north_dot, nav.east_dot)
+        d = self.track.update(now, nav.north, nav.east, cog, sog, self.dt)
+        announce = None
+        if d.switched or self._track_started:
+            leg_course = self.track.route.leg(d.leg).alpha % (2 * math.pi)
+            self._track_started = False
+            self._track_course = leg_course
+            announce = leg_course
+            if self.heading is not None:
+                self.sup.on_setpoint(float(wrap_to_pi(self.heading - d.course_setpoint)))
+        self.setpoint = d.course_setpoint
+        return announce, d.cross_track
+
     def reject(self, what: str, reason: str) -> None:
         """An input that failed validation: counted and alarmed; nothing changes."""
         self.sup.on_rejected(self.now_ns / NS, what, reason)
 
     # ---- gyro ----------------------------------------------------------------------------
-    def state(self, stamp_ns: int, heading: float, rate: float) -> Reply:
-        """A valid gyro state (heading [rad], rate [rad/s]) stamped ``stamp_ns``: the command that answers it."""
+    def state(self, stamp_ns: int, heading: float, rate: float, nav: Optional[Nav] = None) -> Reply:
+        """A valid gyro state (heading [rad], rate [rad/s]) stamped ``stamp_ns``: the command that answers it.
+
+        ``nav``: the state's position and velocity over ground; track mode steers by it (a state
+        without it holds the last course setpoint).
+        """
         verdict = self.timeline.check(stamp_ns)
         if not verdict.accepted:
             return self._off_timeline(verdict.reason)
@@ -167,6 +260,9 @@ class AutopilotCore:
         self.now_ns = stamp_ns
         self.heading = heading
         announce = None
+        cross_track = None
+        if self.track is not None and nav is not None:
+            announce, cross_track = self._guide(now, nav)
         if self.setpoint is None:
             announce = self.set_course(heading % (2 * math.pi)).announce  # engage on the present heading
         self.sup.on_valid_state(now, float(wrap_to_pi(heading - self.setpoint)))
@@ -179,7 +275,7 @@ class AutopilotCore:
                                                         self.config.turn_rate, self.dt)
         self.last_command = command
         self._tick(now)
-        return Reply(command=command, stamp_ns=stamp_ns, announce=announce)
+        return Reply(command=command, stamp_ns=stamp_ns, announce=announce, cross_track=cross_track)
 
     def invalid_state(self, stamp_ns: int, reason: str) -> Reply:
         """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""

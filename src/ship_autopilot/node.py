@@ -6,6 +6,10 @@ the core, and its reply published. Driven by ``/ship/state`` messages (one comma
 stamped with the state's stamp), not by sim-time timers, which skip ticks above real time on
 these machines; the node reads no ``/clock``. States of another graph (their ``frame_id`` names
 another graph) are not answered.
+
+Track mode: a route from the scenario (at the graph's start) or on ``/bridge/route`` (``nav_msgs/Path``
+in ``odom_ned``) puts the core on track control; the state's ``north``/``east`` joints are its
+position. A restarted autopilot comes up in heading mode on the course in force, as a real one does.
 """
 
 from __future__ import annotations
@@ -17,11 +21,11 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Reply, settings_from, settings_mapping
+from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Nav, Reply, settings_from, settings_mapping
 from ship_autopilot.pd import PDGains, load_gains
 from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.supervision import AutopilotConfig
-from ship_base.alarms import Throttle
+from ship_base.alarms import AlarmName, Throttle
 from ship_base.config import ConfigError, load_file, resolve
 from ship_base.units import NS
 from ship_msgs import params, rosenv
@@ -86,6 +90,9 @@ class AutopilotNode:
         self.pub_command = rosenv.publisher(self.node, T.RUDDER_COMMAND)
         self.pub_set_course = rosenv.publisher(self.node, T.SET_COURSE)
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
+        self.pub_xte = rosenv.publisher(self.node, T.XTE_M)
+        self.route_frames = (T.WORLD_FRAME, T.world_frame(graph_id))
+        rosenv.subscribe(self.node, T.ROUTE, self._on_route, qos=T.ROUTE.qos.subscriber())
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=T.COURSE_SETPOINT.qos.subscriber(T.INBOUND_DEPTH))
         self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
         self.params: Optional[params.ParamSet] = None
@@ -119,6 +126,8 @@ class AutopilotNode:
             self.pub_command.publish(self.conv.joint_state_bytes(reply.stamp_ns, self.frame, self.joint, (reply.command,)))
         if reply.announce is not None:
             self.pub_set_course.publish(self.conv.degrees(reply.announce, wrap=True))
+        if reply.cross_track is not None and reply.stamp_ns % NS == 0:  # the human edge, once per sim second
+            self.pub_xte.publish(self.conv.cdr.encode_float64(reply.cross_track))
         if self.core.timeline.last is None:
             return  # no sim time yet: the alarms wait in the panel for the first state
         due = self.core.panel.due(self.core.now_ns * 1e-9)
@@ -138,6 +147,21 @@ class AutopilotNode:
             self._send(Reply())
             return
         self._send(self.core.set_course(course))
+
+    def _on_route(self, msg) -> None:
+        try:
+            waypoints = self.conv.read_route(msg, self.route_frames)
+        except self.conv.InvalidMessage as exc:
+            self.core.reject("route", str(exc))
+            self._warn(f"rejected route: {exc}; keeping the mode and course in force")
+            self._send(Reply())
+            return
+        rejected = self.core.rejected
+        self._send(self.core.set_route(waypoints))
+        if self.core.rejected > rejected:
+            self._warn("rejected route (see /diagnostics rejected_input); keeping the mode and course in force")
+        else:
+            self.log.info(f"route of {len(waypoints)} waypoints: track mode" if waypoints else "empty route: heading mode")
 
     def _on_state(self, data: bytes) -> None:
         self.cpu.tick()
@@ -161,7 +185,12 @@ class AutopilotNode:
             self._warn("rejected gyro state: the yaw joint carries no velocity (yaw rate)")
             self._send(self.core.invalid_state(ns, "yaw joint carries no velocity (yaw rate)"))
             return
-        self._send(self.core.state(ns, heading, rate))
+        nav = None
+        if "north" in joints and "east" in joints:
+            (north, north_dot), (east, east_dot) = joints["north"], joints["east"]
+            if math.isfinite(north_dot) and math.isfinite(east_dot):
+                nav = Nav(north, east, north_dot, east_dot)
+        self._send(self.core.state(ns, heading, rate, nav))
 
     def stats(self) -> dict:
         """What the autopilot saw, for bringup's summary."""
@@ -179,7 +208,7 @@ class AutopilotNode:
 
 
 def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sample_period: float,
-                   engage_wait: float = ENGAGE_WAIT) -> tuple[AutopilotCore, Optional[str]]:
+                   engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None) -> tuple[AutopilotCore, Optional[str]]:
     """The core from the run's gains and settings; invalid gains give a core without gains and the reason.
 
     Raises
@@ -193,7 +222,7 @@ def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sam
         gains: Optional[PDGains] = load_gains(gains_name)
     except ConfigError as exc:  # run, but hold midships and raise the alarm: the bridge must see it
         gains, problem = None, str(exc)
-    return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait), problem
+    return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait, speed), problem
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -214,7 +243,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         spec = load_run(args.run)
         info = vessel_info(spec.scenario.vessel, spec.scenario.speed_kn)
         core, problem = load_autopilot(spec.scenario.gains, spec.scenario.autopilot, info.steering_limit, info.sample_period,
-                                       RESTART_ENGAGE_WAIT)
+                                       RESTART_ENGAGE_WAIT, info.speed)
+        route = spec.scenario.track_route()
+        if route is not None and not args.restarted:
+            core.set_route(route.waypoints)
+            if core.track is None:
+                raise ConfigError(f"{args.run}: route: refused by the autopilot ({spec.scenario.autopilot} settings): "
+                                  f"{core.panel.active[AlarmName.REJECTED_INPUT].message}")
         settings = settings_mapping(spec.scenario.gains, spec.scenario.autopilot)
     except ConfigError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ship_autopilot.reference import TurnRateReference
+from ship_autopilot.track import LosParams, TrackLimits
 from ship_base.alarms import AlarmName, AlarmPanel, Level
 from ship_base.config import setting
 from ship_base.units import DEG
@@ -31,6 +32,11 @@ class AutopilotConfig:
     ----------
     turn_rate : TurnRateReference or None
         Rate-of-turn limited course reference; None steps the setpoint as paper 1 does.
+    track : LosParams or None
+        Track control's guidance and wheel-over settings; None: this autopilot has no track mode
+        (a route is refused).
+    track_limits : TrackLimits
+        Track-control alarm limits.
     off_heading_limit : float
         Off-heading alarm threshold [rad].
     gyro_timeout : float
@@ -40,6 +46,8 @@ class AutopilotConfig:
     """
 
     turn_rate: Optional[TurnRateReference] = setting("turn_rate", default=None)
+    track: Optional[LosParams] = setting("track", default=None)
+    track_limits: TrackLimits = setting("track_limits", default=TrackLimits())
     off_heading_limit: float = setting("off_heading_limit_deg", scale=DEG, lo=5.0, hi=30.0, expect="an off-heading alarm limit in deg", default=10.0 * DEG)
     gyro_timeout: float = setting("gyro_timeout_s", lo=0.0, hi=600.0, lo_open=True, expect="a gyro timeout in s", default=2.0)
     rejected_clear: float = setting("rejected_clear_s", lo=0.0, hi=3600.0, lo_open=True, expect="a time in s", default=10.0)

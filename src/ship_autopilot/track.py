@@ -23,12 +23,12 @@ Linearised about the track for a ship whose course over ground follows chi_d at 
 (U/Delta) e' + (U kappa/Delta^2) e = 0 (our derivation, not the book's): critically damped at
 kappa = U/4, with the integral time ~ Delta/sqrt(U kappa).
 
-**Course, not heading.** The output is the course over ground to make good. The PD autopilot steers
-heading; :func:`heading_setpoint` turns the course into a heading by subtracting the measured crab
-angle (course over ground minus heading: drift and sideslip together). Fed the course directly
-instead, the heading autopilot leaves a steady cross-track error in a cross current with plain LOS
-(e = Delta V_c/sqrt(U^2 - V_c^2) for a current V_c across the leg) which the integral removes: the
-integral also covers what a measured crab angle misses (its noise must then be filtered first).
+**Course, not heading.** The output is the course over ground to make good. The autopilot
+(:mod:`ship_autopilot.core`) steers it as a heading, the integral taking up the drift: with plain
+LOS this leaves a steady cross-track error in a cross current (e = Delta V_c/sqrt(U^2 - V_c^2) for
+a current V_c across the leg), which the integral removes. :func:`heading_setpoint` would instead
+subtract the measured crab angle (course over ground minus heading); the sway's wave-frequency part
+would then ride on the heading order unless filtered first, so the graph does not use it.
 
 **Wheel-over.** For a course change dchi at the waypoint ending leg k, the ship turning at a rate
 r_turn at speed U runs on a circle of radius R = U/r_turn tangent to both legs, whose tangent point
@@ -36,6 +36,12 @@ lies R tan(|dchi|/2) before the waypoint; the rudder must be put over U t_lag ea
 ship's reaction lag), so the wheel-over point is ``d_wo = R tan(|dchi|/2) + U t_lag`` before the
 waypoint along the incoming leg (:func:`wheel_over_distance`). The next leg becomes active when
 the along-track distance to the waypoint falls to d_wo. U is the measured speed over ground.
+**The turn** is radius-controlled: from wheel-over the course setpoint is the new leg's course,
+which the autopilot's rate-limited reference turns to at r_turn, until the ship is within the
+cross-track limit of the new leg or its course within the course-difference limit of the leg's,
+when LOS takes over. With LOS through the turn instead, the large cross-track error at wheel-over
+(up to d_wo sin|dchi|) made LOS approach the new line slowly and obliquely: the cruise ship ended
+its 90 deg turns 50-110 m beyond the line and limit-cycled with a 400-600 m lookahead (measured).
 
 **Alarms** (IEC 62065, names in the project's style): ``cross_track`` (|e| above its limit),
 ``course_difference`` (|cog - chi_d| above its limit), ``wheel_over_pre_warning`` (a settable time
@@ -43,14 +49,15 @@ before the wheel-over point), ``end_of_track`` (WARN a settable time before the 
 ERROR once it is passed). They go on an :class:`ship_base.alarms.AlarmPanel` (``/diagnostics``, as
 the autopilot's others) and are mirrored as flags in each :class:`TrackDecision`. During a turn
 (from wheel-over) ``cross_track`` and ``course_difference`` are not raised until their quantity
-first comes within its limit, at most for the planned turn time plus a margin: the course setpoint
-steps at wheel-over by design, and the ship is off the new leg's extension until the turn is done.
+first comes within its limit, or the turn ends, at most for the planned turn time plus a margin:
+the course setpoint steps at wheel-over by design, and the ship is off the new leg's extension
+until the turn is done.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -58,12 +65,13 @@ import numpy as np
 from ship_base.alarms import AlarmPanel, Level
 from ship_base.config import setting
 from ship_base.units import DEG, DEG_PER_MIN, wrap_to_pi
+from ship_sim.route import Leg, Route, TrackError, cross_track
+
+__all__ = ["Leg", "Route", "TrackError", "cross_track"]  # the route's geometry, re-exported for track control's users
 
 TWO_PI = 2.0 * math.pi
-
-
-class TrackError(ValueError):
-    """A route, a track-control setting or an input is not what track control can use."""
+#: The integral acts only within this fraction of the lookahead distance of the leg (conditional integration).
+INTEGRAL_BAND = 0.25
 
 
 class TrackAlarm:
@@ -73,122 +81,6 @@ class TrackAlarm:
     COURSE_DIFFERENCE = "course_difference"
     WHEEL_OVER_PRE_WARNING = "wheel_over_pre_warning"
     END_OF_TRACK = "end_of_track"
-
-
-# ---- route ---------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Leg:
-    """A straight leg of a route, from waypoint ``index`` to waypoint ``index + 1``.
-
-    Attributes
-    ----------
-    index : int
-        Leg number (0 for the first leg).
-    start, end : tuple of float
-        (north, east) of its waypoints [m].
-    alpha : float
-        Path angle alpha_k = atan2(dE, dN) [rad, -pi..pi], clockwise from north.
-    length : float
-        [m], > 0.
-    """
-
-    index: int
-    start: tuple[float, float]
-    end: tuple[float, float]
-    alpha: float
-    length: float
-
-
-@dataclass(frozen=True, eq=False)
-class Route:
-    """Waypoints of a track (eq=False: an array field has no single truth value).
-
-    Parameters
-    ----------
-    waypoints : array_like, shape (n, 2)
-        (north, east) [m] of each waypoint, n >= 2, finite, no two consecutive ones equal and no
-        leg that doubles back on the previous one (a 180 deg turn has no wheel-over point). Stored
-        as a read-only float array.
-
-    Raises
-    ------
-    TrackError
-        Naming the shape, the index or the waypoints at fault.
-    """
-
-    waypoints: np.ndarray
-    legs: tuple[Leg, ...] = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        try:
-            wp = np.array(self.waypoints, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise TrackError(f"route: expected an (n, 2) array of (north, east) in m, found {self.waypoints!r:.60}") from exc
-        if wp.ndim != 2 or wp.shape[1] != 2 or wp.shape[0] < 2:
-            raise TrackError(f"route: expected an (n, 2) array of (north, east) in m with n >= 2, found shape {wp.shape}")
-        bad = np.flatnonzero(~np.all(np.isfinite(wp), axis=1))
-        if bad.size:
-            raise TrackError(f"route: waypoint {bad[0]} must be finite, found {tuple(wp[bad[0]])}")
-        d = np.diff(wp, axis=0)
-        length = np.hypot(d[:, 0], d[:, 1])
-        same = np.flatnonzero(length == 0.0)
-        if same.size:
-            i = int(same[0])
-            raise TrackError(f"route: waypoints {i} and {i + 1} must differ (a leg needs a length), found both at {tuple(wp[i])}")
-        alpha = np.arctan2(d[:, 1], d[:, 0])
-        turn = np.abs(wrap_to_pi(np.diff(alpha)))
-        back = np.flatnonzero(turn > math.pi - 1e-9)
-        if back.size:
-            i = int(back[0]) + 1
-            raise TrackError(f"route: the leg from waypoint {i} doubles back on the leg before it (a 180 deg turn at waypoint {i}); "
-                             "expected a course change below 180 deg")
-        wp.flags.writeable = False
-        legs = tuple(Leg(i, (float(wp[i, 0]), float(wp[i, 1])), (float(wp[i + 1, 0]), float(wp[i + 1, 1])), float(alpha[i]),
-                         float(length[i])) for i in range(len(d)))
-        object.__setattr__(self, "waypoints", wp)
-        object.__setattr__(self, "legs", legs)
-
-    @property
-    def n_legs(self) -> int:
-        return len(self.legs)
-
-    def leg(self, i: int) -> Leg:
-        """Leg ``i`` (0-based, from waypoint i to waypoint i + 1)."""
-        if not 0 <= i < len(self.legs):
-            raise TrackError(f"route: leg index must be 0..{len(self.legs) - 1}, found {i}")
-        return self.legs[i]
-
-    def turn(self, i: int) -> float:
-        """Course change at the end of leg ``i`` [rad, -pi..pi), positive to starboard; 0 after the last leg."""
-        if i == len(self.legs) - 1:
-            return 0.0
-        return float(wrap_to_pi(self.leg(i + 1).alpha - self.leg(i).alpha))
-
-
-def cross_track(leg: Leg, north, east):
-    """Along-track distance and cross-track error of a position relative to a leg.
-
-    Fossen's path-fixed frame (ch. 12: the position rotated by the path angle)::
-
-        s =  (N - N_k) cos(alpha_k) + (E - E_k) sin(alpha_k)
-        e = -(N - N_k) sin(alpha_k) + (E - E_k) cos(alpha_k)
-
-    Parameters
-    ----------
-    leg : Leg
-    north, east : float or ndarray
-        Position [m].
-
-    Returns
-    -------
-    s : float or ndarray
-        Along-track distance from the leg's start [m], positive towards its end.
-    e : float or ndarray
-        Cross-track error [m], positive to starboard of the leg (right of it, looking along it).
-    """
-    c, s_ = math.cos(leg.alpha), math.sin(leg.alpha)
-    dn, de = north - leg.start[0], east - leg.start[1]
-    return dn * c + de * s_, -dn * s_ + de * c
 
 
 # ---- guidance laws -------------------------------------------------------------------------
@@ -253,6 +145,37 @@ def wheel_over_distance(course_change: float, speed: float, turn_rate: float, la
     if not (math.isfinite(lag) and lag >= 0.0):
         raise TrackError(f"wheel-over: expected a lag >= 0 s, found {lag!r}")
     return speed / turn_rate * math.tan(0.5 * abs(course_change)) + speed * lag
+
+
+def planned_path(route: Route, speed: float, turn_rate: float, spacing: float = 5.0) -> np.ndarray:
+    """The track as planned: the legs joined by circular turns of radius R = U / r_turn, sampled.
+
+    Each turn is the circle tangent to both legs (its tangent points R tan(|dchi|/2) either side of
+    the waypoint); the path is what a ship turning at ``turn_rate`` [rad/s] at ``speed`` [m/s]
+    sails, and the reference for a turn's excursion (the corner itself lies R (1/cos(dchi/2) - 1)
+    outside it: 497 m for a 90 deg turn at R = 1.2 km). Returns (n, 2) (north, east) points [m] at
+    most ``spacing`` [m] apart.
+    """
+    radius = speed / turn_rate
+    pieces: list[np.ndarray] = []
+    start = np.asarray(route.legs[0].start, dtype=float)
+    for k, leg in enumerate(route.legs):
+        u = np.array([math.cos(leg.alpha), math.sin(leg.alpha)])
+        turn = route.turn(k)
+        t = radius * math.tan(0.5 * abs(turn))
+        end = np.asarray(leg.end, dtype=float) - t * u
+        n = max(2, int(math.ceil(np.linalg.norm(end - start) / spacing)) + 1)
+        pieces.append(start + np.linspace(0.0, 1.0, n)[:, None] * (end - start))
+        if turn == 0.0:
+            break
+        sign = math.copysign(1.0, turn)  # + starboard: the centre lies to the right of the leg
+        centre = end + sign * radius * np.array([-math.sin(leg.alpha), math.cos(leg.alpha)])
+        theta0 = math.atan2(end[1] - centre[1], end[0] - centre[0])
+        m = max(2, int(math.ceil(radius * abs(turn) / spacing)) + 1)
+        theta = theta0 + sign * np.linspace(0.0, abs(turn), m)
+        pieces.append(centre + radius * np.stack([np.cos(theta), np.sin(theta)], axis=1))
+        start = np.asarray(leg.end, dtype=float) + t * np.array([math.cos(route.legs[k + 1].alpha), math.sin(route.legs[k + 1].alpha)])
+    return np.concatenate(pieces)
 
 
 def heading_setpoint(course_setpoint: float, cog: float, heading: float) -> float:
@@ -412,6 +335,10 @@ class TrackPilot:
     The integral state is reset to 0 on a leg change: it estimates the part of the current (and of
     any crab not compensated) *across the leg*, which after a course change dchi is a different
     component, up to the opposite sign; carried over it would push the ship off the new leg.
+    It then integrates only once the turn is over (the ship first within the cross-track limit of
+    the new leg, or the turn's time is up): integrated through the turn, the large cross-track error
+    of the approach wound it up, and on the ore carrier and the cruise ship the next leg then
+    overshot by more than plain LOS's steady error (measured: leg RMS 60-110 m against 25-60 m).
     """
 
     def __init__(self, route: Route, params: LosParams, limits: TrackLimits = TrackLimits(), panel: Optional[AlarmPanel] = None):
@@ -424,6 +351,12 @@ class TrackPilot:
         self.finished = False
         self._suppressed: set[str] = set()
         self._turn_until = -math.inf
+
+    @property
+    def turning(self) -> bool:
+        """In a turn: from wheel-over until the ship is first within the cross-track limit of the new leg
+        (or the turn's time is up); the course setpoint is then the new leg's course."""
+        return TrackAlarm.CROSS_TRACK in self._suppressed
 
     def update(self, t_s: float, north: float, east: float, cog: float, sog: float, dt_s: float) -> TrackDecision:
         """One sample: position [m], course [rad] and speed [m/s] over ground at sim time ``t_s`` [s].
@@ -458,11 +391,16 @@ class TrackPilot:
         if self.leg == last and to_go <= 0.0:
             self.finished = True  # latched: the track is over even if the ship falls back behind the waypoint
         e_int = self.e_int
+        if self.turning and abs(wrap_to_pi(cog - leg.alpha)) <= lim.course_difference:
+            self._suppressed.clear()  # the turn is done once the course is the leg's: guidance onto its line from here
+        turning = self.turning
         if self.finished:
             chi_d = leg.alpha % TWO_PI  # hold the last leg's course; no more guidance to a line that has ended
+        elif turning:
+            chi_d = leg.alpha % TWO_PI  # the turn: the new leg's course, which the reference turns to at the planned rate
         else:
             chi_d = float(los_course(leg.alpha, e, p.lookahead, p.integral_gain, e_int))
-            if p.integral_gain > 0.0:
+            if p.integral_gain > 0.0 and abs(e) < INTEGRAL_BAND * p.lookahead:
                 self.e_int = e_int + dt_s * float(ilos_rate(e, e_int, p.lookahead, p.integral_gain))
         self._alarms(t_s, e, float(wrap_to_pi(cog - chi_d)), to_go, d_wo, sog)
         active = self.panel.is_active
