@@ -6,6 +6,7 @@
 - ``roll``: paper 2's Tables 3-5 and Figs. 11-22 (LQR / FW-LQR), :mod:`ship_bridge.reproduce.roll`.
 - ``bridge``: autopilot and stabilizer together through the real node graph, :mod:`ship_bridge.reproduce.bridge`.
 - ``fidelity``: paper 2's physics figures and what moves its tables (linear loop), :mod:`ship_bridge.reproduce.fidelity`.
+- ``track``: track control (ILOS against plain LOS) on both vessels through the node graph, :mod:`ship_bridge.reproduce.track`.
 
 Each command has ``--help``.
 """
@@ -27,6 +28,7 @@ COMMANDS = {
     "roll": "ship_bridge.reproduce.roll",
     "bridge": "ship_bridge.reproduce.bridge",
     "fidelity": "ship_bridge.reproduce.fidelity",
+    "track": "ship_bridge.reproduce.track",
 }
 
 
