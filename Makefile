@@ -26,8 +26,10 @@ run: $(STAMP)
 live: $(STAMP)
 	$(PY) scripts/bringup.py --live --vessel $(VESSEL) $(ARGS)
 
+# Two pytest workers, one per core: the graph tests mostly wait (discovery, wall-clock pacing), so two halve the
+# wall time; --dist loadfile keeps each module (and its one graph session) on one worker. ARGS="-n 0": serial.
 test: $(STAMP)
-	$(PY) -m pytest $(ARGS)
+	$(PY) -m pytest -n 2 --dist loadfile $(ARGS)
 
 clean:
 	rm -rf $(VENV) logs .pytest_cache

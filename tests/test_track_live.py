@@ -28,9 +28,9 @@ from ship_msgs import topics as T
 pytestmark = pytest.mark.graph
 
 PEER = [sys.executable, str(Path(__file__).with_name("hostile_peer.py"))]
-RTF = 40.0
+RTF = 50.0
 WAYPOINTS = [(0.0, 0.0), (1500.0, 0.0), (31500.0, 15000.0)]  # north, east [m]: a 26.6 deg turn onto a 33.5 km leg
-DRIFT_AT = 550.0  # sim s: the second leg reached (wheel-over near 160 s) and settled
+DRIFT_AT = 400.0  # sim s: the second leg reached (wheel-over near 160 s) and settled
 DRIFT_KN = 8.0
 LIMIT = 150.0  # m: config/autopilot/default.yaml's track_limits (the default)
 
@@ -47,13 +47,13 @@ def track(tmp_path_factory):
         assert proc.returncode == 0, proc.stderr[-2000:]
         bridge.sail(1.0)  # the sim time the route went in (the client did not spin while the peer ran)
         bridge.sail(DRIFT_AT - bridge.t)
-        for speed in (DRIFT_KN, 0.0):
-            ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
-            assert ok, reason
+        ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
+        assert ok, reason
+        for speed, sail in ((DRIFT_KN, 120.0), (0.0, 180.0)):  # off the track within some 40 s; back within 150 s
             ok, reason = bridge.set(T.PLANT, "current.speed_kn", speed)
             assert ok, reason
             out.setdefault("current_set", []).append(bridge.t)
-            bridge.sail(200.0)
+            bridge.sail(sail)
         out["result"] = graph.stop(timeout=60)
     return out
 
@@ -100,9 +100,9 @@ def test_the_ship_follows_the_route_through_the_turn(track):
     s = _states(track)
     route = Route(WAYPOINTS)
     before = s[s[:, 0] < track["current_set"][0]]
-    # settled on the second leg's line from 250 s after the wheel-over until the drift (measured: the default autopilot
+    # settled on the second leg's line from 200 s after the wheel-over until the drift (measured: the default autopilot
     # steps its setpoint and turns faster than the 30 deg/min planned; 45 m beyond the line at most, 4 m after 200 s)
-    on_leg2 = before[before[:, 0] > _leg2_at(track) + 250.0]
+    on_leg2 = before[before[:, 0] > _leg2_at(track) + 200.0]
     _, e = cross_track(route.leg(1), on_leg2[:, 1], on_leg2[:, 2])
     assert on_leg2.size and np.abs(e).max() < 20.0, np.abs(e).max()
     # the whole way, never far from the legs (the planned turn itself passes R (1/cos 13.3 deg - 1) = 22 m off the corner)
@@ -114,7 +114,7 @@ def test_the_ship_follows_the_route_through_the_turn(track):
 
 def test_the_drift_raises_the_cross_track_alarm_as_the_limit_is_crossed_and_it_clears(track):
     s = _states(track)
-    s = s[s[:, 0] > _leg2_at(track) + 250.0]
+    s = s[s[:, 0] > _leg2_at(track) + 200.0]
     _, e = cross_track(Route(WAYPOINTS).leg(1), s[:, 1], s[:, 2])
     beyond = s[np.abs(e) > LIMIT, 0]
     assert beyond.size, f"the drift never took the ship {LIMIT} m off the track (max {np.abs(e).max():.0f} m)"
@@ -125,8 +125,8 @@ def test_the_drift_raises_the_cross_track_alarm_as_the_limit_is_crossed_and_it_c
     assert raised[0] == pytest.approx(beyond[0], abs=0.05), (raised[0], beyond[0])
     assert track["current_set"][0] < raised[0] < track["current_set"][1]
     cleared = [t for t, level in alarms if level == 0 and t > raised[0]]
-    assert cleared and cleared[0] < track["current_set"][1] + 200.0  # back on track once the current is gone
-    assert np.abs(e[s[:, 0] > track["current_set"][1] + 150.0]).max() < LIMIT
+    assert cleared and cleared[0] < track["current_set"][1] + 180.0  # back on track once the current is gone
+    assert np.abs(e[s[:, 0] > cleared[0]]).max() < LIMIT
 
 
 def test_odometry_and_the_human_edge_agree_with_the_state(track):
