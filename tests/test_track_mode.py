@@ -189,3 +189,25 @@ def test_a_state_without_position_holds_the_course():
     core.state(0, 0.0, 0.0, _nav(0.0, 50.0))
     held = core.setpoint
     assert core.state(NS // 10, 0.0, 0.0, None).cross_track is None and core.setpoint == held
+
+
+# ---- the closed loop, ROS-free -------------------------------------------------------------
+def test_plain_los_holds_the_closed_form_offset_in_a_cross_current_and_ilos_removes_it():
+    """The ore carrier on its first leg (north) in a 1 kn current setting east: plain LOS settles where its
+    course over ground is the leg's, e = Delta V_c / sqrt(U^2 - V_c^2) = 29.5 m; ILOS drives e to the line."""
+    from dataclasses import replace
+
+    from ship_base.config import load_file, resolve
+    from ship_bridge.reproduce.track import los_steady_error, simulate
+
+    scenario = load_scenario("track_ore_calm")
+    settings = load_file(AutopilotConfig, resolve(scenario.autopilot, "autopilot"))
+    t_end = 700.0  # the first leg is 6 km: wheel-over near 770 s
+    plain = simulate(scenario, replace(settings, track=replace(settings.track, integral_gain=0.0)), t_end)
+    ilos = simulate(scenario, settings, t_end)
+    assert plain.leg.max() == 0 and ilos.leg.max() == 0
+    expected = los_steady_error(settings.track.lookahead, 7.0, scenario.current.speed)
+    assert expected == pytest.approx(29.5, abs=0.05)
+    assert plain.cross_track[-1] == pytest.approx(expected, abs=0.3)
+    assert np.ptp(plain.cross_track[-1000:]) < 0.3  # settled
+    assert abs(ilos.cross_track[-1]) < 1.5 and abs(ilos.cross_track[-1]) < 0.1 * expected
