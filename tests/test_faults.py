@@ -258,3 +258,14 @@ def test_a_live_run_sails_in_its_vessels_sea_unless_the_flags_say_otherwise(tmp_
 
     p = plan(arguments().parse_args(["--live", *flags, "--log-dir", str(tmp_path)]))
     assert yaml.safe_load(p.run_file.read_text())["scenario"].get("waves") == waves
+
+
+def test_a_lockstep_log_that_lost_states_is_reported_incomplete():
+    """A keep-last writer overwrites what a lagging recorder has not acknowledged: the summary must say so."""
+    from ship_bridge.bringup import incompleteness
+
+    plant = {"steps": 54000, "complete": True, "sim_time_s": 5400.0}
+    assert incompleteness({"plant": plant, "states_logged": 54001, "duration_s": 5400.0}, lockstep=True) is None
+    text = incompleteness({"plant": plant, "states_logged": 53443, "duration_s": 5400.0}, lockstep=True)
+    assert text == "the log holds 53443 of the plant's 54001 states: the recorder fell behind and lost some"
+    assert incompleteness({"plant": plant, "states_logged": 53443, "duration_s": 5400.0}, lockstep=False) is None  # live: none waited for

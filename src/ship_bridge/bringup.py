@@ -204,7 +204,7 @@ def log_metrics(log: Path, scenario, info, frame: str, lockstep: bool = True) ->
             continue  # not this plant's (another graph on the same ROS domain): the recorder keeps it, the metrics do not
         rows.append((ns * 1e-9, joints["yaw"][0], joints["yaw"][1], joints[steer][0], joints.get("roll", (np.nan,))[0]))
     if len(rows) < 2:
-        return {"course_changes": [], "roll": None}
+        return {"course_changes": [], "roll": None, "states_logged": len(rows)}
     t, heading, rate, steering, roll = np.array(rows).T
     heading = np.unwrap(heading)
     changes = []
@@ -227,7 +227,7 @@ def log_metrics(log: Path, scenario, info, frame: str, lockstep: bool = True) ->
         half = t >= t[-1] / 2
         roll_stats = {"rms_deg": float(np.degrees(np.sqrt(np.mean(roll**2)))), "max_abs_deg": float(np.degrees(np.max(np.abs(roll)))),
                       "rms_second_half_deg": float(np.degrees(np.sqrt(np.mean(roll[half] ** 2))))}
-    return {"course_changes": changes, "roll": roll_stats, "sim_time_logged_s": float(t[-1])}
+    return {"course_changes": changes, "roll": roll_stats, "sim_time_logged_s": float(t[-1]), "states_logged": len(rows)}
 
 
 def _finite_or_none(obj):
@@ -642,6 +642,9 @@ def incompleteness(summary: dict, lockstep: bool) -> Optional[str]:
         return f"the run stopped at t={plant['sim_time_s']:.1f} s of {duration:g} s"
     if summary.get("recorder_gaps"):
         return "the recorder died and was restarted: " + ", ".join(f"{g['from_s']:.1f}-{g['to_s']:.1f} s" for g in summary["recorder_gaps"]) + " missing from the log"
+    states = summary.get("states_logged")
+    if lockstep and not summary.get("interrupted") and states is not None and states < plant["steps"] + 1:  # steps + 1 states published
+        return f"the log holds {states} of the plant's {plant['steps'] + 1} states: the recorder fell behind and lost some"
     return None
 
 

@@ -37,12 +37,15 @@ class Qos:
 
     Publishers of the graph's own per-step topics offer TRANSIENT_LOCAL with a deep history: a
     reader whose discovery of the writer completes a few milliseconds late (the recorder at start
-    up) still receives the first messages. The nodes subscribe VOLATILE (no stale history into a
+    up) still receives the first messages. The depth is also how far a reliable reader may fall
+    behind before a keep-last writer overwrites what it has not acknowledged: a lockstep plant does
+    not wait for the recorder, and with 100 the recorder of a loaded host (load 8 on 2 cores, three
+    graphs) lost stretches of up to 40 s of sim time from a lockstep log; 1000 is 100 s at 10 Hz. The nodes subscribe VOLATILE (no stale history into a
     controller), so a stock ``ros2 topic pub`` (volatile) talks to them and ``ros2 topic echo``
     hears them. Topics that users publish (the setpoint) are volatile end to end.
     """
 
-    depth: int = 100
+    depth: int = 1000
     durability: Durability = Durability.TRANSIENT_LOCAL
     latched: bool = False  # the last value is the message (subscribers want it on joining)
 
