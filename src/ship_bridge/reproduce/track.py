@@ -212,6 +212,10 @@ def analyse(vessel: str, sea: str, guidance: str, log: str | Path, autopilot: st
     route = scenario.track_route()
     run = replay(log, scenario, settings)
     out = metrics(run, planned_path(route, info.speed, settings.track.turn_rate), route.n_legs)
+    # the replay is the node's own track control only on a complete log (the integral advances per state)
+    out["states_missing"] = int(round((run.t[-1] - run.t[0]) / info.sample_period)) + 1 - len(run.t)
+    if out["states_missing"]:
+        print(f"reproduce.py track: {log} misses {out['states_missing']} states: its metrics are approximate")
     out.update(vessel=vessel, sea=sea, guidance=guidance, log=str(log), real_time_factor=real_time_factor,
                lookahead_m=settings.track.lookahead, integral_gain_m_s=settings.track.integral_gain, speed_m_s=info.speed)
     return out, run
