@@ -15,7 +15,17 @@ from ship_msgs import rosenv  # noqa: E402
 
 # A domain of our own, so tests never hear a user's graph (or a parallel test run) on this host; 1-101, the
 # domains whose ports stay out of Linux's ephemeral range.
-os.environ.setdefault("ROS_DOMAIN_ID", str(rosenv.private_domain(os.getpid())))
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER")  # "gw0", "gw1", ... under pytest-xdist (make test runs two)
+if _WORKER:
+    # Each worker draws its domains from its own residue class, so two workers never share one (they inherit the
+    # controller's environment, ROS_DOMAIN_ID included: drawn alike, they collided, and a plant refused to start).
+    _N = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    _W = int(_WORKER.removeprefix("gw"))
+    _PER = (rosenv.SAFE_DOMAINS.stop - 1) // _N
+    rosenv.private_domain = lambda salt: 1 + (salt % _PER) * _N + _W  # also for the reproductions' batches run here
+    os.environ["ROS_DOMAIN_ID"] = str(rosenv.private_domain(os.getpid()))
+else:
+    os.environ.setdefault("ROS_DOMAIN_ID", str(rosenv.private_domain(os.getpid())))
 rosenv.configure()
 
 

@@ -274,7 +274,7 @@ def test_the_foxglove_live_view_advertises_the_contract_and_relays_the_graphs_me
     from ship_msgs.cdr import decode_float64
 
     fox = live["foxglove"]
-    assert set(fox["channels"]) == {t.name for t in T.TOPICS} - {T.CLOCK.name, T.COURSE_SETPOINT.name}  # orders: the graph's alone
+    assert set(fox["channels"]) == {t.name for t in T.RECORDED} - {T.CLOCK.name, T.COURSE_SETPOINT.name}  # orders: the graph's alone
     state = fox["channels"][T.STATE.name]
     assert (state["encoding"], state["schemaName"], state["schemaEncoding"]) == ("cdr", "sensor_msgs/msg/JointState", "ros2msg")
     assert state["schema"] == message_definition("sensor_msgs/msg/JointState")  # the log's schema: one layout for both

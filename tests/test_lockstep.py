@@ -318,3 +318,32 @@ def test_the_summary_says_whether_the_run_was_complete():
     q = protocol(duration=1.0)
     started(q)
     assert not q.summary(now=5.0)["complete"]  # stopped at step 0
+
+
+# ---- the recorder, waited for with slack ---------------------------------------------------
+def test_lockstep_runs_at_most_the_log_slack_ahead_of_the_recorder():
+    """No controller to wait for: without the recorder the run would go to its end at once."""
+    p = protocol(controllers=(), duration=10.0, log_slack=1.0, log_wait=5.0)
+    out = started(p)
+    assert states(out)[-1] == 11 * STEP and not p.done  # t = 1.1 s published: 1.1 s ahead of the log's 0; waits
+    assert p.stats.log_waits == 1
+    assert states(p.logged(1.0, 5 * STEP))[-1] == 16 * STEP  # the recorder at 0.5 s: on until 1.1 s ahead of it
+    assert p.logged(1.05, 5 * STEP) == []  # the same report again: nothing more
+    out = p.logged(1.1, 10 * STEP)  # the recorder at 1.0 s: on to 2.1 s
+    assert states(out)[-1] == 21 * STEP
+    out = p.logged(1.2, 100 * STEP)  # caught up: to the end
+    assert isinstance(out[-1], Finished) and out[-1].complete
+
+
+def test_a_silent_recorder_is_given_up_on_after_the_log_wait():
+    p = protocol(controllers=(), duration=10.0, log_slack=1.0, log_wait=5.0)
+    started(p)
+    assert p.poll(5.0, connected=True) == [] and p.t_ns == 11 * STEP  # 4.4 s of wall time: still waiting
+    out = p.poll(5.7, connected=True)
+    assert any(isinstance(d, Log) and "going on without it" in d.text for d in out)
+    assert states(out)[-1] == 22 * STEP and p.stats.log_waits_given_up == 1  # another slack's worth, then waits again
+
+
+def test_without_a_recorder_in_the_run_nothing_waits_for_it():
+    out = started(protocol(controllers=(), duration=10.0))
+    assert isinstance(out[-1], Finished) and states(out)[-1] == 100 * STEP

@@ -43,7 +43,7 @@ class FoxgloveView:
         self.now_ns = 0  # sim time of the latest state: the log time of every message, as in the recorder's log
         self.relayed = 0
         self._channels: dict[str, Any] = {}
-        for topic in T.TOPICS:
+        for topic in T.RECORDED:  # what a log holds
             if topic is T.CLOCK or topic is T.COURSE_SETPOINT:
                 # /clock: the sim time is in every stamp. Orders: a `ros2 topic pub --once` publishes to its first
                 # matched reader only, and that must be a node of the graph; the course steered is /autopilot/set_course.

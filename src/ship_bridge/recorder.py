@@ -46,6 +46,8 @@ RECORD_MAX_BYTES = 1 << 20
 MAX_LAG_NS = 60 * NS
 #: Largest lead of a stamped message of the graph over the latest state [ns] (a command answers a state).
 MAX_LEAD_NS = NS
+#: Sim time between the recorder's reports of its progress on /recorder/logged (a lockstep plant keeps within its slack of it).
+REPORT_PERIOD_NS = 2 * NS
 
 
 def is_parameter_change(cdr: bytes) -> bool:
@@ -290,13 +292,15 @@ class RecorderNode:
         self.oversized = 0
         self.relay = OrderRelay()
         self.pub_relay = rosenv.publisher(self.node, T.COURSE_SETPOINT)
+        self.pub_logged = rosenv.publisher(self.node, T.LOGGED)
+        self._reported_ns: Optional[int] = None  # the state stamp last reported on /recorder/logged
         self._relay_timer = self.node.create_timer(0.05, self._relay_due)
         self._tick_timer = self.node.create_timer(0.25, writer.tick)  # unfinished chunks and metadata of a quiet log
         if stats_path is not None:  # kept current, so a recorder killed by SIGKILL still tells what it did
             self._stats_timer = self.node.create_timer(2.0, lambda: stats_path.write_text(json.dumps(self.stats(), indent=2)))
         for topic in topics:
             if topic is T.STATE:
-                handler = self.times.state
+                handler = self._state
             elif topic is T.CLOCK:
                 handler = self.times.clock
             elif topic is T.COURSE_SETPOINT:
@@ -324,6 +328,14 @@ class RecorderNode:
             handler(cdr)
 
         return on_message
+
+    def _state(self, cdr: bytes) -> None:
+        """A state written (or refused) by the log-time rules; every :data:`REPORT_PERIOD_NS` of the graph's time, the progress."""
+        self.times.state(cdr)
+        ns = self.times.clock_ns
+        if self._reported_ns is None or ns - self._reported_ns >= REPORT_PERIOD_NS:
+            self._reported_ns = ns
+            self.pub_logged.publish(convert.header(ns, self.times.frame.decode()))
 
     def _parameter_event(self, cdr: bytes) -> None:
         if is_parameter_change(cdr):
@@ -380,10 +392,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ship_sim.scenario import load_run
 
         graph_id = load_run(args.run).graph_id
-    writer = BagWriter(args.out, T.TOPICS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
+    writer = BagWriter(args.out, T.RECORDED, chunk_size=args.chunk_kib * 1024, index=args.file_index)
     times = LogTimes(writer.write, graph_id)
     try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.TOPICS, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
+        rosenv.run_node(lambda: RecorderNode(writer, T.RECORDED, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
     finally:
         times.flush()
         writer.close()

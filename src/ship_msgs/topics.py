@@ -248,6 +248,12 @@ ROLL_DEG = Topic(
     "roll angle, deg, + starboard down (human edge)", "", "once per sim second, where the vessel models roll",
 )
 
+LOGGED = Topic(
+    "/recorder/logged", "std_msgs/msg/Header", RECORDER, (PLANT,),
+    "the recorder's progress: stamp = the latest of this graph's states it has written, frame_id = the graph's body "
+    "frame; a lockstep plant runs at most its log slack (20 s of sim time) ahead of it", "",
+    "every 20 states written", Qos(depth=10, durability=Durability.VOLATILE),
+)
 DIAGNOSTICS = Topic(
     "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),
     "alarms: status[i].name = <node>/<alarm> (off_heading, gyro_timeout, command_timeout, rejected_input, "
@@ -265,11 +271,15 @@ PARAMETER_EVENTS = Topic(
 #: Every topic of the contract, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (
     CLOCK, COURSE_SETPOINT, ROUTE, STATE, ODOMETRY, RUDDER_COMMAND, STABILIZER_COMMAND, SET_COURSE, WAVE_ELEVATION, HEADING_DEG,
-    RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, DIAGNOSTICS, PARAMETER_EVENTS,
+    RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, LOGGED, DIAGNOSTICS, PARAMETER_EVENTS,
 )
 
 #: Joints the plant appends to every vessel's in ``/ship/state``: position [m] in odom_ned and velocity over ground [m/s].
 POSITION_JOINTS = ("north", "east")
+
+#: The topics the recorder logs: all but the recorder's own progress report, whose timing is the host's, not the run's
+#: (a lockstep log stays the same from run to run).
+RECORDED: tuple[Topic, ...] = tuple(t for t in TOPICS if RECORDER in t.subscribers)
 
 #: In a controller's ``owns``: the vessel's steering actuator (``rudder`` on the ore carrier, ``pod`` on the cruise ship).
 STEERING = "<steering>"

@@ -15,7 +15,10 @@ Lockstep (scenarios)
     for (``controller_lost``), and it is re-admitted when it answers the current step again.
     A scheduled setpoint is sent before the state of its step, and that state waits for the
     autopilot's acknowledgement on ``/autopilot/set_course`` (so the change applies on the same
-    step in every run).
+    step in every run). The recorder is waited for too, with slack: the plant integrates only
+    while it is at most ``log_slack`` ahead of the latest state the recorder reports written
+    (``/recorder/logged``), so a recorder the host holds back loses no state to the writers'
+    keep-last history; after ``log_wait`` wall seconds without progress it goes on without it.
 Live
     A wall timer ticks; each tick integrates one period with the latest contributions and
     publishes the new state.
@@ -106,6 +109,13 @@ class PlantRun:
         autopilot counts as silent and the console re-sends the course to it.
     max_catch_up : int
         Live: most periods one late tick integrates to catch up with the wall clock.
+    log_slack : float or None
+        Lockstep: sim seconds the plant may run ahead of the recorder's reported progress; None:
+        the recorder is not waited for (no recorder in the run). Well inside the per-step
+        writers' history (1000 periods).
+    log_wait : float
+        Wall seconds to wait for the recorder's progress before going on without it (a recorder
+        killed and being restarted).
     """
 
     lockstep: bool = True
@@ -124,6 +134,8 @@ class PlantRun:
     rejected_clear: float = 10.0
     silent_wall: float = 0.5
     max_catch_up: int = 20
+    log_slack: Optional[float] = None
+    log_wait: float = 5.0
 
 
 # ---- decisions ---------------------------------------------------------------------------------
@@ -183,6 +195,8 @@ class PlantStats:
     timeouts: dict[str, int] = field(default_factory=dict)
     rejected: int = 0
     rejected_by_reason: dict[str, int] = field(default_factory=dict)
+    log_waits: int = 0  # lockstep: times the plant waited for the recorder
+    log_waits_given_up: int = 0  # ... and went on without it after log_wait
     wall_start: float = 0.0
     wall_end: float = 0.0
 
@@ -230,6 +244,9 @@ class PlantProtocol:
         self._last_rejected_ns: Optional[int] = None
         self._end_ns = None if run.duration is None else int(round(run.duration * NS))
         self._hold_ns = int(round(run.command_hold * NS))
+        self.logged_ns = 0  # the latest state the recorder reports written
+        self._slack_ns = None if run.log_slack is None else int(round(run.log_slack * NS))
+        self._log_wait_since: Optional[float] = None  # wall time the plant began to wait for the recorder
 
     # ---- time ----------------------------------------------------------------------------
     @property
@@ -272,6 +289,13 @@ class PlantProtocol:
             elif now - self._created > self.run.start_timeout:
                 out.append(Log(Level.ERROR, f"the graph did not connect within {self.run.start_timeout:g} s"))
                 out += self._finish(now, complete=False)
+            return out
+        if self.run.lockstep and self._log_wait_since is not None and now - self._log_wait_since > self.run.log_wait:
+            self.stats.log_waits_given_up += 1
+            out.append(Log(Level.WARN, f"the recorder reports nothing logged after t={self.logged_ns / NS:.1f} s for "
+                                       f"{self.run.log_wait:g} s (t={self.t:.1f} s); going on without it"))
+            self.logged_ns = self.t_ns
+            out += self._advance(now) + self._run_on(now)
             return out
         if self.run.lockstep and now > self.deadline:
             if self.awaiting_ack is not None:
@@ -394,6 +418,17 @@ class PlantProtocol:
                 break
         self.console.order(course)
 
+    def logged(self, now: float, stamp_ns: int) -> list[Decision]:
+        """The recorder reports the states up to ``stamp_ns`` [sim ns] written (``/recorder/logged``)."""
+        self.logged_ns = max(self.logged_ns, stamp_ns)
+        if self._log_wait_since is not None and not self._log_behind():
+            return self._advance(now) + self._run_on(now)
+        return []
+
+    def _log_behind(self) -> bool:
+        """Lockstep: the recorder's reported progress is more than the slack behind the state now out."""
+        return self._slack_ns is not None and self.t_ns - self.logged_ns > self._slack_ns
+
     def announced(self, now: float, course: float) -> list[Decision]:
         """The autopilot announced the course it steers [rad] (``/autopilot/set_course``)."""
         self.console.announce(course, engaging=self._autopilot_silent(now))
@@ -449,12 +484,21 @@ class PlantProtocol:
         """Advance while nobody is waited for (a run without controllers, or all of them lost)."""
         out: list[Decision] = []
         while self.run.lockstep and self._ready():
-            out += self._advance(now)
+            step = self._advance(now)
+            if not step:  # waiting for the recorder
+                break
+            out += step
         return out
 
     def _advance(self, now: float) -> list[Decision]:
         if self.at_end():
             return self._finish(now)
+        if self._log_behind():  # resumed by the recorder's next report (logged), or given up on in poll
+            if self._log_wait_since is None:
+                self._log_wait_since = now
+                self.stats.log_waits += 1
+            return []
+        self._log_wait_since = None
         return [self._integrate()] + self._begin_step(now)
 
     def _integrate(self) -> Integrate:
@@ -512,6 +556,8 @@ class PlantProtocol:
             "controller_timeouts": dict(self.stats.timeouts),
             "rejected_commands": self.stats.rejected,
             "rejected_by_reason": dict(self.stats.rejected_by_reason),
+            "log_waits": self.stats.log_waits,
+            "log_waits_given_up": self.stats.log_waits_given_up,
             "alarms_raised": dict(self.panel.raised_count),
             "controllers_lost_at_end": sorted(self.lost),
             "complete": self.done and self.at_end(),

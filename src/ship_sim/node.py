@@ -30,6 +30,7 @@ from ship_sim.vessel import Vessel, VesselContext, VesselInfo, load_vessel, vess
 HUMAN_PERIOD_NS = NS  # /bridge/heading, /bridge/rudder_angle, /bridge/roll_angle, course and speed over ground: once per sim second
 COMMAND_ABSURD = math.pi / 2  # any command beyond 90 deg is garbage, not a saturating order [rad]
 DOMAIN_LOOK = 1.5  # wall s the plant listens for another graph's states before it may start
+LOG_SLACK = 20.0  # sim s a lockstep plant may run ahead of the recorder (200 ore-carrier periods; the writers keep 1000)
 
 
 class PlantNode:
@@ -109,6 +110,7 @@ class PlantNode:
             rosenv.subscribe(self.node, controller.command, lambda data, r=role: self._on_command(r, data), raw=True,
                              qos=deep(controller.command))
         rosenv.subscribe(self.node, T.SET_COURSE, self._on_set_course)
+        rosenv.subscribe(self.node, T.LOGGED, self._on_logged)
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=deep(T.COURSE_SETPOINT))
         self.watch = rosenv.GraphWatch(self.node, self.protocol.panel, run.controllers)
         self.info = info
@@ -256,6 +258,11 @@ class PlantNode:
         except self.conv.InvalidMessage:
             pass
 
+    def _on_logged(self, msg) -> None:
+        """The recorder's progress (its frame_id names the graph; another graph's recorder is not this one's)."""
+        if msg.frame_id == self.frame:
+            self._do(self.protocol.logged(time.monotonic(), self.conv.stamp_ns(msg.stamp)))
+
     def _on_set_course(self, msg) -> None:
         course = self.conv.read_degrees(msg)
         if math.isfinite(course):
@@ -375,7 +382,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         vessel = load_vessel(info, spec.scenario.vessel_context())
         from dataclasses import replace
 
-        run = replace(plant_run(spec), answer_timeout=args.answer_timeout)
+        # lockstep: keep within LOG_SLACK of what the recorder reports written (none to wait for without a recorder)
+        run = replace(plant_run(spec), answer_timeout=args.answer_timeout,
+                      log_slack=LOG_SLACK if spec.lockstep and T.RECORDER in args.readers else None)
     except ConfigError as exc:
         print(f"plant: {exc}", file=sys.stderr)
         return 2
