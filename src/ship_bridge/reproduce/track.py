@@ -88,7 +88,8 @@ def simulate(scenario, settings, t_end: Optional[float] = None) -> TrackRun:
     """The same run without the graph: the vessel model, the plant's position kinematics and the autopilot core.
 
     The loop the lockstep graph runs (state of step k out, the autopilot's answer held over the
-    period), in one process, for the autopilot alone (no stabilizer): for tests and tuning.
+    period), in one process, for the autopilot alone (no stabilizer): for tests and tuning. On
+    the ore carrier it gives the graph's log to the last bit (measured on the track scenarios).
     ``settings`` is the autopilot's :class:`~ship_autopilot.supervision.AutopilotConfig`.
     """
     from ship_autopilot.core import AutopilotCore, Nav
@@ -113,19 +114,21 @@ def simulate(scenario, settings, t_end: Optional[float] = None) -> TrackRun:
     out = np.empty((n, 6))  # t, north, east, cog, leg, e
     finished = np.zeros(n, dtype=bool)
 
-    def heading_sway(x) -> tuple[float, float, float]:
-        position, velocity = vessel.joint_state(0.0, x, u)
+    def heading_sway(t: float, x) -> tuple[float, float, float]:
+        position, velocity = vessel.joint_state(t, x, u)  # the gyro's rate carries the disturbance at t
         return float(position[i_yaw]), float(velocity[i_yaw]), 0.0 if i_sway is None else float(velocity[i_sway])
 
-    psi, r, v = heading_sway(x)
+    dt_ns = round(dt * NS)
+    psi, r, v = heading_sway(0.0, x)
     for k in range(n):
+        t = k * dt_ns / NS  # as the plant counts time: integer nanoseconds (k * dt differs in the last bit)
         n_dot, e_dot = position_rate(psi, info.speed, v, current)
-        reply = core.state(k * round(dt * NS), psi % (2 * math.pi), r, Nav(float(ne[0]), float(ne[1]), float(n_dot), float(e_dot)))
-        out[k] = (k * dt, ne[0], ne[1], math.atan2(e_dot, n_dot) % (2 * math.pi), core.track.leg, reply.cross_track)
+        reply = core.state(k * dt_ns, psi % (2 * math.pi), r, Nav(float(ne[0]), float(ne[1]), float(n_dot), float(e_dot)))
+        out[k] = (t, ne[0], ne[1], math.atan2(e_dot, n_dot) % (2 * math.pi), core.track.leg, reply.cross_track)
         finished[k] = core.track.finished
         u[i_steer] = reply.command
-        x = vessel.step(k * dt, x, tuple(u))
-        psi1, r, v1 = heading_sway(x)
+        x = vessel.step(t, x, tuple(u))
+        psi1, r, v1 = heading_sway((k + 1) * dt_ns / NS, x)
         ne = step_position(ne, (psi, v), (psi1, v1), info.speed, dt, current)
         psi, v = psi1, v1
     return TrackRun(out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4].astype(int), out[:, 5], finished)
