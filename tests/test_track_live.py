@@ -1,6 +1,6 @@
 """Track control on a live bridge driven from outside (issue 16): a route sent with one ``ros2 topic pub``, then drift.
 
-``bringup.py --live --vessel ore_carrier`` at 40x real time, calm. An outside process publishes a
+``bringup.py --live --vessel ore_carrier`` at 25x real time, calm. An outside process publishes a
 three-waypoint route once the way ``ros2 topic pub --once -w 2 --keep-alive 1 /bridge/route
 nav_msgs/msg/Path ...`` does (``tests/hostile_peer.py route``); the ship follows it through the
 turn; then the drift: ``ros2 param set /plant current.speed_kn 8`` (a current across the second
@@ -28,9 +28,9 @@ from ship_msgs import topics as T
 pytestmark = pytest.mark.graph
 
 PEER = [sys.executable, str(Path(__file__).with_name("hostile_peer.py"))]
-RTF = 50.0
-WAYPOINTS = [(0.0, 0.0), (1500.0, 0.0), (31500.0, 15000.0)]  # north, east [m]: a 26.6 deg turn onto a 33.5 km leg
-DRIFT_AT = 400.0  # sim s: the second leg reached (wheel-over near 160 s) and settled
+RTF = 25.0  # at 50x a host loaded by a parallel test held commands back past the plant's 10 s age limit
+WAYPOINTS = [(0.0, 0.0), (1000.0, 0.0), (31000.0, 15000.0)]  # north, east [m]: a 26.6 deg turn onto a 33.5 km leg
+DRIFT_AT = 320.0  # sim s: the second leg reached (wheel-over near 90 s) and settled
 DRIFT_KN = 8.0
 LIMIT = 150.0  # m: config/autopilot/default.yaml's track_limits (the default)
 
@@ -49,7 +49,7 @@ def track(tmp_path_factory):
         bridge.sail(DRIFT_AT - bridge.t)
         ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
         assert ok, reason
-        for speed, sail in ((DRIFT_KN, 120.0), (0.0, 180.0)):  # off the track within some 40 s; back within 150 s
+        for speed, sail in ((DRIFT_KN, 100.0), (0.0, 180.0)):  # off the track within some 40 s; back within 150 s
             ok, reason = bridge.set(T.PLANT, "current.speed_kn", speed)
             assert ok, reason
             out.setdefault("current_set", []).append(bridge.t)
