@@ -21,6 +21,14 @@ provenance         ()                     JSON text: mesh, Capytaine version, pa
 
 Complex amplitudes follow ``Re(X exp(+i w t))`` for a wave whose elevation at the origin is
 ``a cos(w t)``: the excitation is ``|X| a cos(w t + arg X)``.
+
+Following (0) and head (180 deg) seas come from symmetry, not from the solver: a hull symmetric
+port-starboard (the mesh's ``xOz`` symmetry in the provenance) meets a wave along its centreplane
+with a pressure field symmetric about it, so the antisymmetric loads sway, roll and yaw are exactly
+zero in linear theory. :func:`load_database` adds those two directions with zero excitation
+(:func:`with_symmetric_headings`) when the solver's file stops short of them; between 150 and 180
+deg (and 0 and 30) the excitation is interpolated linearly towards zero like any other direction.
+Directions the file holds are untouched: beam-sea excitation is bit-identical.
 """
 
 from __future__ import annotations
@@ -150,7 +158,39 @@ class HydroDatabase:
         return (1.0 - s) * total[k] + s * total[k + 1]
 
 
-def load_database(path: str | Path, hull_hash: str | None = None) -> HydroDatabase:
+#: Provenance ``mesh.symmetry`` value of a port-starboard symmetric hull (Capytaine's ``xOz`` plane).
+PORT_STARBOARD = "xOz"
+
+
+def with_symmetric_headings(db: HydroDatabase) -> HydroDatabase:
+    """``db`` with following (0) and head (pi) seas added at zero excitation, where it lacks them.
+
+    Only for a port-starboard symmetric hull (``provenance["mesh"]["symmetry"] == "xOz"``): there a
+    wave along the centreplane has no sway, roll or yaw excitation (module docstring). Any other
+    database is returned unchanged. The added directions are recorded in
+    ``provenance["symmetric_headings_deg"]``.
+    """
+    if (db.provenance.get("mesh") or {}).get("symmetry") != PORT_STARBOARD:
+        return db
+    d = db.directions
+    add_low, add_high = int(d[0] > 1e-12), int(d[-1] < np.pi - 1e-12)  # 0 or 1 direction added at each end
+    if not (add_low or add_high):
+        return db
+    zero = np.zeros((1, db.omega.size, 3), dtype=complex)
+    low, high = [zero] * add_low, [zero] * add_high
+
+    def padded(x: np.ndarray) -> np.ndarray:
+        return np.concatenate(low + [x] + high)
+
+    dirs = np.concatenate([[0.0]] * add_low + [d] + [[np.pi]] * add_high)
+    fk, dif = padded(db.froude_krylov), padded(db.diffraction)
+    added = [0.0] * add_low + [180.0] * add_high
+    return HydroDatabase(omega=db.omega, added_mass=db.added_mass, damping=db.damping, added_mass_inf=db.added_mass_inf, directions=dirs,
+                         froude_krylov=fk, diffraction=dif, hull_hash=db.hull_hash,
+                         provenance={**db.provenance, "symmetric_headings_deg": added}, source=db.source)
+
+
+def load_database(path: str | Path, hull_hash: str | None = None, symmetric_headings: bool = True) -> HydroDatabase:
     """Load and validate a database file.
 
     Parameters
@@ -159,6 +199,9 @@ def load_database(path: str | Path, hull_hash: str | None = None) -> HydroDataba
         The ``.npz`` file.
     hull_hash : str, optional
         Expected :attr:`HullParams.geometry_hash`; a mismatch means the file belongs to another hull.
+    symmetric_headings : bool
+        Add following and head seas by symmetry (:func:`with_symmetric_headings`); False: the file's
+        directions only.
 
     Raises
     ------
@@ -183,8 +226,9 @@ def load_database(path: str | Path, hull_hash: str | None = None) -> HydroDataba
     found_hash = str(data["hull_hash"])
     if hull_hash is not None and found_hash != hull_hash:
         raise HydroDatabaseError(f"{p}: database computed for hull {found_hash}, but the vessel's hull is {hull_hash} (recompute with scripts/compute_hydrodynamics.py)")
-    return HydroDatabase(
+    db = HydroDatabase(
         omega=data["omega"], added_mass=data["added_mass"], damping=data["damping"], added_mass_inf=data["added_mass_inf"],
         directions=data["directions"], froude_krylov=data["froude_krylov"], diffraction=data["diffraction"],
         hull_hash=found_hash, provenance=json.loads(str(data["provenance"])), source=str(p),
     )
+    return with_symmetric_headings(db) if symmetric_headings else db
