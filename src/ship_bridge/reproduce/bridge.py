@@ -26,13 +26,16 @@ resonance): the roll splits into a quasi-static heel (roll low-passed below ``HE
 under the 0.29 rad/s roll resonance) and the wave-frequency roll around it. Reductions are reported for the total roll and for the wave part.
 One 400 s run holds about 18 roll periods, so reductions swing by several points with the sea's
 random phases: ``--seeds N`` repeats the runs on N seas and reports mean and spread.
+
+The 5 x N graphs run on the campaign runner's Dask workers (:mod:`ship_bridge.campaign.runner`: a local
+cluster of ``--workers`` processes, or ``--scheduler``'s), each graph on its worker's own ROS domain and scratch
+directory.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
@@ -104,13 +107,8 @@ def without_accel_limit(base: dict, workdir: Path) -> str:
     return str(path)
 
 
-def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name: str) -> dict:
-    """One bringup run of the base scenario with these controllers, turning or not; returns its summary.
-
-    On a ROS domain of this batch's own, so no other graph on the host joins the runs.
-    """
-    import os
-
+def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name: str, domain_id: int) -> dict:
+    """One bringup run of the base scenario with these controllers, turning or not, on ROS domain ``domain_id``; its summary."""
     from ship_bridge.run import run_scenario
 
     scenario = dict(base, controllers=controllers, name=name)
@@ -118,18 +116,38 @@ def run_case(base: dict, controllers: list[str], turn: bool, workdir: Path, name
         scenario["autopilot"] = without_accel_limit(base, workdir)
     if not turn:
         scenario["setpoints"] = [s for s in base["setpoints"] if s["course_deg"] == base["setpoints"][0]["course_deg"]]
-    from ship_msgs.rosenv import private_domain
-
-    return run_scenario(scenario, log_dir=workdir / "logs", domain_id=private_domain(os.getpid() + 50)).check().summary
+    return run_scenario(scenario, log_dir=workdir / "logs", domain_id=domain_id).check().summary
 
 
-def run_seed(base: dict, seed: int, workdir: Path) -> dict:
-    """The five cases on one sea; reductions (total and wave part, whole run and turn window) and the course change."""
-    base = dict(base, seed=seed)
+def case_task(job: tuple[dict, int, str]) -> dict:
+    """One case of one seed on a campaign worker (its ROS domain and scratch directory): its summary and roll.
+
+    The log is read on the worker and removed, so a worker on another host needs no shared disk.
+    """
+    import shutil
+
+    from ship_bridge.campaign.runner import worker_context
+
+    base, seed, key = job
+    ctx = worker_context()
+    _, controllers, turn = CASES[key]
+    workdir = ctx.scratch / f"{key}{seed}"
+    workdir.mkdir(parents=True, exist_ok=True)
+    try:
+        summary = run_case(dict(base, seed=seed), controllers, turn, workdir, f"{key}{seed}", ctx.domain)
+        t, roll = read_roll(summary["log"])
+    finally:
+        shutil.rmtree(workdir, ignore_errors=True)
+    return {"summary": summary, "t": t, "roll": roll}
+
+
+def seed_result(base: dict, seed: int, runs: dict[str, dict]) -> dict:
+    """The five cases of one sea (``runs``: case -> :func:`case_task`'s result): reductions (total and wave part, whole run
+    and turn window) and the course change."""
     t0 = next(sp["time_s"] for sp in base["setpoints"] if sp["course_deg"] != base["setpoints"][0]["course_deg"])
     window = (t0, t0 + TURN_WINDOW)
-    results = {k: run_case(base, ctrl, turn, workdir, f"{k}{seed}") for k, (_, ctrl, turn) in CASES.items()}
-    rolls = {k: read_roll(r["log"]) for k, r in results.items()}
+    results = {k: r["summary"] for k, r in runs.items()}
+    rolls = {k: (r["t"], r["roll"]) for k, r in runs.items()}
     waves = {k: (t, split_heel(t, roll)[1]) for k, (t, roll) in rolls.items()}
 
     def reductions(series: dict, w=None) -> tuple[float, float]:
@@ -150,6 +168,16 @@ def run_seed(base: dict, seed: int, workdir: Path) -> dict:
             held, turning = reductions(series, w)
             out[f"{name}_{wname}"] = {"held_pct": held, "turning_pct": turning, "difference_points": turning - held}
     return out
+
+
+def run_seeds(base: dict, seeds: Sequence[int], client, progress: bool = True) -> list[dict]:
+    """Every case of every seed as its own graph on the cluster's workers (:func:`case_task`); per-seed results in order."""
+    from ship_bridge.campaign.runner import map_tasks
+
+    jobs = [(base, seed, key) for seed in seeds for key in CASES]
+    done = map_tasks(client, case_task, jobs, label="graph", progress=progress)
+    by_job = {(seed, key): r for (_, seed, key), r in zip(jobs, done)}
+    return [seed_result(dict(base, seed=seed), seed, {k: by_job[(seed, k)] for k in CASES}) for seed in seeds]
 
 
 def turn_budget(base: dict) -> dict:
@@ -183,13 +211,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, help="first seed (default: the scenario's)")
     parser.add_argument("--seeds", type=int, default=1, help="number of seas to run the five cases on (default 1; about 1 min each)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("--workers", type=int, default=2, help="Dask worker processes, each running one graph at a time on its own "
+                        "ROS domain (default 2)")
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786): run on its workers")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds must be at least 1, found {args.seeds}")
+    if args.workers < 1:
+        parser.error(f"--workers must be at least 1, found {args.workers}")
     base = yaml.safe_load(resolve(args.scenario, "scenarios").read_text())
     first = base["seed"] if args.seed is None else args.seed
-    with tempfile.TemporaryDirectory(prefix="bridge-") as tmp:
-        per_seed = [run_seed(base, seed, Path(tmp)) for seed in range(first, first + args.seeds)]
+    from ship_bridge.campaign.runner import cluster_client
+
+    with cluster_client(args.workers, args.scheduler) as client:
+        per_seed = run_seeds(base, range(first, first + args.seeds), client, progress=not args.json)
     keys = [f"{n}_{w}" for n in ("total", "wave") for w in ("run", "turn_window")]
     summary = {k: {f: mean_sd([r[k][f] for r in per_seed]) for f in ("held_pct", "turning_pct", "difference_points")} for k in keys}
     for k in ("roll_rms_deg", "roll_rms_turn_window_deg", "wave_roll_rms_turn_window_deg"):

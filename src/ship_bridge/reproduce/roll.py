@@ -16,12 +16,13 @@ by seed on the same sea. Beside them, the expected reduction of the linear close
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Mapping, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -31,6 +32,15 @@ from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
 from ship_base.units import DEG
 from ship_base.figures import headless_pyplot
+
+#: ``mapper(fn, items) -> [fn(item) for item in items]``: how the per-seed (per-speed) runs are carried out.
+Mapper = Callable[[Callable, Sequence[Any]], list]
+
+
+def _serial(fn: Callable, items: Sequence[Any]) -> list:
+    """Run the items one after another in this process."""
+    return [fn(item) for item in items]
+
 
 T_END = 400.0  # s, paper
 #: Regular waves run to steady state: the paper's window 300-400 s catches the uncontrolled roll still building
@@ -195,26 +205,35 @@ def expected_table3(base: StabilizerConfig, ship) -> dict[tuple[str, ...], float
     return {acts: rao_reduction(ship, lqr_design(base, ship, acts).controller, REGULAR_FREQUENCY) for acts in TABLE3_ACTUATORS}
 
 
-def run_regular(base: StabilizerConfig) -> tuple[list[dict], dict]:
+def _regular_speed(job: tuple[StabilizerConfig, float]) -> tuple[list[dict], dict]:
+    """Table 3 at one speed: the rows and traces of its three actuator sets (one task of :func:`run_regular`)."""
+    base, speed = job
+    rows, traces = [], {}
+    ship = build_ship(speed, regular_waves(), 0)  # regular waves: no random phases
+    ref = simulate(ship, None, base.switch_on_time, REGULAR_T_END)
+    a0 = amplitude(ref, REGULAR_WINDOW)
+    for acts in TABLE3_ACTUATORS:
+        d = lqr_design(base, ship, acts)
+        tr = simulate(ship, d.controller, base.switch_on_time, REGULAR_T_END)
+        a1 = amplitude(tr, REGULAR_WINDOW)
+        rows.append(dict(speed_kn=speed, actuators="+".join(acts), design_frequency_rad_s=d.design_frequency,
+                         roll_amplitude_off_deg=math.degrees(a0), roll_amplitude_on_deg=math.degrees(a1),
+                         reduction_pct=reduction(a1, a0), expected_pct=rao_reduction(ship, d.controller, REGULAR_FREQUENCY),
+                         paper_pct=PAPER_REGULAR[(speed, acts)]))
+        traces[(speed, acts)] = tr
+    return rows, traces
+
+
+def run_regular(base: StabilizerConfig, mapper: Mapper = _serial) -> tuple[list[dict], dict]:
     """Table 3: LQR, 1 m beam waves at 0.3 rad/s, 23 and 7 kn, fin / pod / fin + pod.
 
     ``expected_pct`` is the steady-state reduction of the linear closed loop at 0.3 rad/s
-    (:func:`rao_reduction`).
+    (:func:`rao_reduction`). ``mapper`` runs the two speeds (in order).
     """
     rows, traces = [], {}
-    for speed in (23.0, 7.0):
-        ship = build_ship(speed, regular_waves(), 0)  # regular waves: no random phases
-        ref = simulate(ship, None, base.switch_on_time, REGULAR_T_END)
-        a0 = amplitude(ref, REGULAR_WINDOW)
-        for acts in TABLE3_ACTUATORS:
-            d = lqr_design(base, ship, acts)
-            tr = simulate(ship, d.controller, base.switch_on_time, REGULAR_T_END)
-            a1 = amplitude(tr, REGULAR_WINDOW)
-            rows.append(dict(speed_kn=speed, actuators="+".join(acts), design_frequency_rad_s=d.design_frequency,
-                             roll_amplitude_off_deg=math.degrees(a0), roll_amplitude_on_deg=math.degrees(a1),
-                             reduction_pct=reduction(a1, a0), expected_pct=rao_reduction(ship, d.controller, REGULAR_FREQUENCY),
-                             paper_pct=PAPER_REGULAR[(speed, acts)]))
-            traces[(speed, acts)] = tr
+    for r, tr in mapper(_regular_speed, [(base, speed) for speed in (23.0, 7.0)]):
+        rows += r
+        traces.update(tr)
     return rows, traces
 
 
@@ -293,30 +312,41 @@ def irregular_designs(base: StabilizerConfig, sea: Sea, low_gain: float,
     return design_ship, {name: _design(c, design_ship) for name, c in cases.items()}, roll_peak
 
 
-def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float) -> tuple[dict, dict]:
+def _irregular_seed(job: tuple) -> tuple[float, dict[str, float], dict]:
+    """One seed of :func:`run_irregular`: the uncontrolled roll RMS [rad], each design's reduction [%], and (when
+    asked) the traces of this seed, ``{"none": trace, name: (trace, design)}``."""
+    sea, seed, switch_on, designs, keep = job
+    ship = build_ship(23.0, sea.waves(), seed)
+    ref = simulate(ship, None, switch_on)
+    r0 = rms(ref, IRREGULAR_WINDOW)
+    reductions, traces = {}, ({"none": ref} if keep else {})
+    for name, d in designs.items():
+        tr = simulate(ship, d.controller, switch_on)
+        reductions[name] = reduction(rms(tr, IRREGULAR_WINDOW), r0)
+        if keep:
+            traces[name] = (tr, d)
+    return r0, reductions, traces
+
+
+def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float, mapper: Mapper = _serial) -> tuple[dict, dict]:
     """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases.
 
     Each case runs the paper's protocol (400 s, on at 200 s, RMS over 200-400 s) on every seed's
     sea, against the uncontrolled run of the same sea, and is also evaluated in the frequency
     domain (:func:`expected_reduction`). The orderings are judged seed by seed (paired: same sea).
+    ``mapper`` runs the seeds (:func:`_irregular_seed`, in order; traces kept of the first).
     """
     design_ship, designs, roll_peak = irregular_designs(base, sea, low_gain)
     cfg = _config(base, actuators=("fin", "pod"))
     per_seed: dict[str, list[float]] = {name: [] for name in designs}
     off_deg = []
     traces: dict[str, Any] = {}
-    for seed in seeds:
-        ship = build_ship(23.0, sea.waves(), seed)
-        ref = simulate(ship, None, cfg.switch_on_time)
-        r0 = rms(ref, IRREGULAR_WINDOW)
+    jobs = [(sea, seed, cfg.switch_on_time, designs, i == 0) for i, seed in enumerate(seeds)]
+    for r0, reductions, seed_traces in mapper(_irregular_seed, jobs):
         off_deg.append(math.degrees(r0))
-        if not traces:
-            traces["none"] = ref
-        for name, d in designs.items():
-            tr = simulate(ship, d.controller, cfg.switch_on_time)
-            per_seed[name].append(reduction(rms(tr, IRREGULAR_WINDOW), r0))
-            if name not in traces:
-                traces[name] = (tr, d)
+        for name, value in reductions.items():
+            per_seed[name].append(value)
+        traces.update(seed_traces)
     out: dict[str, Any] = dict(sea=sea.label, significant_height_m=sea.hs, modal_period_s=sea.t0, wave_peak_rad_s=sea.peak,
                                roll_spectrum_peak_rad_s=roll_peak, seeds=list(seeds), roll_rms_off_deg=float(np.mean(off_deg)), cases={})
     for name, d in designs.items():
@@ -343,7 +373,25 @@ def _peak_of(d: StabilizerDesign) -> float:
     return float(w[np.argmax(d.w11.magnitude(w))])
 
 
-def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tuple[list[dict], dict]:
+def _pod_rate_seed(job: tuple) -> tuple[float, dict, dict]:
+    """One seed of :func:`run_pod_rate`: the uncontrolled roll RMS [rad]; per ``(omega_d, "fixed" | "redesigned")`` the
+    reduction [%] and the run's peak pod rate [deg/s]; and (when asked) the traces ``{"none": ref, omega_d: fixed}``."""
+    sea, seed, switch_on, designs, keep = job
+    ref = simulate(build_ship(7.0, sea.waves(), seed), None, switch_on)
+    r0 = rms(ref, IRREGULAR_WINDOW)
+    out, traces = {}, ({"none": ref} if keep else {})
+    for wd, by_label in designs.items():
+        ship = build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd)
+        for label, d in by_label.items():
+            tr = simulate(ship, d.controller, switch_on)
+            out[(wd, label)] = (reduction(rms(tr, IRREGULAR_WINDOW), r0),
+                                math.degrees(float(np.max(np.abs(tr.pod_rate[tr.t >= switch_on])))))
+            if label == "fixed" and keep:
+                traces[wd] = tr
+    return r0, out, traces
+
+
+def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], mapper: Mapper = _serial) -> tuple[list[dict], dict]:
     """Table 5: 7 kn, FW-LQR (wave-peak weight), pods only, omega_d = 3.0, 2.0, 0.8, 0.4 rad/s (and slower).
 
     The primary reading ("fixed") keeps the gain designed for the vessel file's pod (omega_d 3 rad/s)
@@ -351,35 +399,33 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int]) -> tupl
     paper's "a slow pod makes roll worse" is then a closed loop that the slow pod destabilises
     (``fixed_max_real_pole_per_s`` > 0: roll grows until the pod saturates). "Redesigned" designs the gain
     knowing each omega_d: an LQR that knows its actuator never amplifies the roll this way.
+    ``mapper`` runs the seeds (:func:`_pod_rate_seed`, in order; traces kept of the first).
     """
     from roll_stabilizer.analysis import closed_loop_poles
     from ship_sim.cruise.model import linear_model
 
     cfg = _fw(_config(base, actuators=("pod",)), sea.peak, base.fwlqr.roll_weight.peak_gain)
     fixed = _design(cfg, build_ship(7.0, None, 0))  # designed for the catalogue pod (omega_d of the vessel file)
-    refs = {seed: simulate(build_ship(7.0, sea.waves(), seed), None, cfg.switch_on_time) for seed in seeds}
-    r0 = {seed: rms(ref, IRREGULAR_WINDOW) for seed, ref in refs.items()}
-    rows, traces = [], {"none": refs[seeds[0]]}
     cases = {**PAPER_TABLE5, **{wd: (None, None) for wd in EXTRA_OMEGA_D}}
+    plants = {wd: build_ship(7.0, None, 0, pod_natural_frequency=wd) for wd in cases}
+    designs = {wd: {"fixed": fixed, "redesigned": _design(cfg, plant)} for wd, plant in plants.items()}
+    jobs = [(sea, seed, cfg.switch_on_time, designs, i == 0) for i, seed in enumerate(seeds)]
+    per_seed = mapper(_pod_rate_seed, jobs)
+    traces: dict[Any, Any] = {}
+    for _, _, seed_traces in per_seed:
+        traces.update(seed_traces)
+    rows = []
     for wd, (paper_rate, paper_red) in cases.items():
-        plant = build_ship(7.0, None, 0, pod_natural_frequency=wd)
-        redesigned = _design(cfg, plant)
-        lm = linear_model(plant.model, fixed.design_frequency)
+        lm = linear_model(plants[wd].model, fixed.design_frequency)
         result: dict[str, Any] = dict(omega_d_rad_s=wd, paper_max_rate=paper_rate, paper_pct=paper_red,
                                       fixed_max_real_pole_per_s=float(np.max(closed_loop_poles(lm.A, lm.B, fixed.controller).real)))
-        ships = [build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd) for seed in seeds]
-        for label, d in (("fixed", fixed), ("redesigned", redesigned)):
-            red, rate = [], []
-            for seed, ship in zip(seeds, ships):
-                tr = simulate(ship, d.controller, cfg.switch_on_time)
-                red.append(reduction(rms(tr, IRREGULAR_WINDOW), r0[seed]))
-                rate.append(math.degrees(float(np.max(np.abs(tr.pod_rate[tr.t >= cfg.switch_on_time])))))
-                if label == "fixed" and seed == seeds[0]:
-                    traces[wd] = tr
+        for label, d in designs[wd].items():
+            red = [out[(wd, label)][0] for _, out, _ in per_seed]
+            rate = [out[(wd, label)][1] for _, out, _ in per_seed]
             mean, sd = mean_sd(red)
             result.update({f"{label}_reduction_pct": mean, f"{label}_reduction_sd_pct": sd, f"{label}_reduction_per_seed_pct": red,
                            f"{label}_max_pod_rate_deg_s": float(np.mean(rate)),  # mean over seeds of each run's peak
-                           f"{label}_expected_pct": expected_reduction(plant, d.controller, sea, d.design_frequency)})
+                           f"{label}_expected_pct": expected_reduction(plants[wd], d.controller, sea, d.design_frequency)})
         rows.append(result)
     return rows, traces
 
@@ -608,9 +654,25 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--only", choices=("all", "regular", "irregular", "pod-rate"), default="all", help="run only one group of cases")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON instead of tables")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="Dask worker processes of the local cluster the runs go to (default 2; 0: one after another in this process)")
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786): run on its workers")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds must be at least 1, found {args.seeds}")
+    if args.workers < 0:
+        parser.error(f"--workers must be 0 or more, found {args.workers}")
+    with contextlib.ExitStack() as stack:
+        mapper: Mapper = _serial
+        if args.workers or args.scheduler:
+            from ship_bridge.campaign.runner import cluster_client, map_tasks
+
+            client = stack.enter_context(cluster_client(args.workers, args.scheduler))
+            mapper = lambda fn, items: map_tasks(client, fn, items, label="run", progress=not args.json)  # noqa: E731
+        return _run(args, mapper)
+
+
+def _run(args: argparse.Namespace, mapper: Mapper) -> int:
 
     base = load_stabilizer_config(args.config)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -619,20 +681,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     summary: dict[str, Any] = {"design": design_timing(base), "figures": [], "orderings": {}}
     figs = not args.no_figures
     if args.only in ("all", "regular"):
-        summary["regular"], traces = run_regular(base)
+        summary["regular"], traces = run_regular(base, mapper)
         summary["orderings"].update(regular_orderings(summary["regular"]))
         if figs:
             summary["figures"] += figure_regular(traces, args.out, base.switch_on_time)
     for sea in _seas(args):
         tag = f"t0_{sea.t0:g}s"
         if args.only in ("all", "irregular"):
-            res, traces = run_irregular(base, sea, seeds, args.low_gain)
+            res, traces = run_irregular(base, sea, seeds, args.low_gain, mapper)
             summary.setdefault("irregular", []).append(res)
             summary["orderings"].update({f"{k} ({tag})": v for k, v in res["orderings"].items()})
             if figs:
                 summary["figures"] += figure_irregular(res, traces, args.out, tag)
         if args.only in ("all", "pod-rate"):
-            rows, traces = run_pod_rate(base, sea, seeds)
+            rows, traces = run_pod_rate(base, sea, seeds, mapper)
             summary.setdefault("pod_rate", []).append(dict(sea=sea.label, seeds=seeds, rows=rows))
             summary["orderings"][f"table5 ({tag})"] = pod_rate_orderings(rows)
             if figs:
