@@ -11,6 +11,11 @@ Irregular cases run on several seas (seeds) and report the mean and spread, beca
 window of a 21.5 s roll swings by +-10-15 points with the random phases; orderings are counted seed
 by seed on the same sea. Beside them, the expected reduction of the linear closed loop
 (:mod:`roll_stabilizer.analysis`), which has no seed and no saturation.
+
+The runs go to the campaign runner's Dask workers (:func:`ship_bridge.campaign.runner.map_tasks`:
+``--workers N`` local processes, default 2, or ``--scheduler``'s): Table 3 one task per speed, the
+irregular and Table 5 cases one task per seed; the designs are made once here and sent along.
+``--workers 0`` runs the same tasks one after another in this process (the same numbers).
 """
 
 from __future__ import annotations
