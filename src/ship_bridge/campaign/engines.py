@@ -132,11 +132,12 @@ def run_fast(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Se
             contrib.append(dict(zip(stab, stabilizer.state(t_ns, joints).tolist())))
         u = np.array([sum(c.get(name, 0.0) for c in contrib) for name in vessel.command_names])
         x = vessel.step(t_ns / NS, x, u)
-    return _series(np.arange(n + 1) * period_ns / NS, rows)
+    return _series(np.arange(n + 1) * period_ns / NS, rows)  # int64 ns / 1e9: the graph's stamps, to the bit
 
 
 def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Series:
     """The case through bringup on ROS domain ``domain_id``, its log in ``workdir`` (removed after reading)."""
+    from ship_base.units import NS
     from ship_bridge.bag import read_messages
     from ship_bridge.run import run_scenario
     from ship_msgs import topics as T
@@ -148,7 +149,7 @@ def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> S
         states = [read_joint_state(m) for _, _, m in read_messages(result.log, [T.STATE.name])]
     finally:
         shutil.rmtree(logs, ignore_errors=True)
-    t = np.array([ns for ns, _ in states]) * 1e-9
+    t = np.array([ns for ns, _ in states]) / NS  # as the fast engine's times, to the bit
     rows = np.array([[j[name][0] for name in JOINTS] for _, j in states])
     return _series(t, rows)
 
