@@ -7,7 +7,8 @@
 - ``bridge``: autopilot and stabilizer together through the real node graph, :mod:`ship_bridge.reproduce.bridge`.
 - ``fidelity``: paper 2's physics figures and what moves its tables (linear loop), :mod:`ship_bridge.reproduce.fidelity`.
 
-Each command has ``--help``.
+Each command has ``--help``. ``roll`` and ``bridge`` run their cases on the campaign runner's Dask cluster
+(:mod:`ship_bridge.campaign.runner`): ``--workers N`` local worker processes (default 2) or ``--scheduler tcp://host:8786``.
 """
 
 from __future__ import annotations

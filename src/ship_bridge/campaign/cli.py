@@ -47,10 +47,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from ship_bridge.campaign.runner import cluster_client, run_campaign
     from ship_bridge.campaign.store import read_table
 
+    from ship_bridge.campaign.store import done_hashes
+
     start = time.perf_counter()
-    with cluster_client(args.workers, args.scheduler, args.scratch) as client:
-        n_workers = len(client.scheduler_info()["workers"])
-        progress = run_campaign(cases, out / "table", client, progress=not args.no_progress)
+    try:
+        with cluster_client(args.workers, args.scheduler, args.scratch) as client:
+            n_workers = len(client.scheduler_info()["workers"])
+            progress = run_campaign(cases, out / "table", client, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        have = len(done_hashes(out / "table") & {c.hash for c in cases})
+        print(f"\n{grid.name}: interrupted after {time.perf_counter() - start:.1f} s; {have} of {len(cases)} cases in the table "
+              f"{out / 'table'}; the same command resumes")
+        return 130
     wall = time.perf_counter() - start
     print(f"{grid.name}: {progress.total} cases, {progress.skipped} already in the table, {progress.done} run, {progress.failed} failed, "
           f"{progress.left} left; {wall:.1f} s on {n_workers} worker(s); table {out / 'table'}")

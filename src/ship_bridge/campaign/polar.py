@@ -94,6 +94,7 @@ def figure_polars(rows: list[dict], out: Path, tag: str) -> list[Path]:
         fig, axes = plt.subplots(1, len(panels), subplot_kw={"projection": "polar"}, figsize=(4.2 * len(panels), 4.6), squeeze=False)
         th_edges = np.radians(_edges(headings, 0.0, 180.0))
         r_edges = _edges(speeds, 0.0, float(speeds.max()) + 5.0)
+        rms_max = max([r["roll_rms_mean_deg"] for r in sel if not math.isnan(r["roll_rms_mean_deg"])] + [1e-3])  # one scale for every RMS panel
         for ax, (design, what) in zip(axes[0], panels):
             key_m, key_s = ("reduction_mean_pct", "reduction_sd_pct") if what == "reduction" else ("roll_rms_mean_deg", "roll_rms_sd_deg")
             grid_m = np.full((speeds.size, headings.size), np.nan)
@@ -105,7 +106,7 @@ def figure_polars(rows: list[dict], out: Path, tag: str) -> list[Path]:
                         if not math.isnan(c[key_m]):
                             ax.text(math.radians(h), v, f"{c[key_m]:.0f}\n±{c[key_s]:.0f}" if what == "reduction" else
                                     f"{c[key_m]:.2f}\n±{c[key_s]:.2f}", ha="center", va="center", fontsize=5.5)
-            cmap, (vmin, vmax) = ("RdYlGn", (-50.0, 100.0)) if what == "reduction" else ("viridis", (0.0, float(np.nanmax(grid_m) or 1.0)))
+            cmap, (vmin, vmax) = ("RdYlGn", (-50.0, 100.0)) if what == "reduction" else ("viridis", (0.0, rms_max))
             mesh = ax.pcolormesh(th_edges, r_edges, np.ma.masked_invalid(grid_m), cmap=cmap, vmin=vmin, vmax=vmax, shading="flat")
             ax.set_thetamin(0)
             ax.set_thetamax(180)

@@ -24,6 +24,7 @@ import shutil
 import tempfile
 import time
 import traceback
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterator, Optional, Sequence
@@ -206,7 +207,8 @@ def run_campaign(cases: Sequence[Case], out: Path, client: Client, task: Callabl
     skipped = len(unique) - len(todo)
     done = failed = 0
     bar = tqdm(total=len(unique), initial=skipped, unit="case", disable=not progress, dynamic_ncols=True)
-    futures = {client.submit(task, c, key=f"case-{c.hash}", retries=1, pure=False): c for c in todo}
+    run = uuid.uuid4().hex[:8]  # keys of this run: a key cancelled by an interrupted run would stay cancelled for a while
+    futures = {client.submit(task, c, key=f"case-{c.hash}-{run}", retries=1, pure=False): c for c in todo}
     try:
         for fut in as_completed(futures):
             case = futures.pop(fut)
