@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Campaign timings, measured in one run and printed as ratios (the machine is shared: compare within a run).
 
-1. Speed-up of the fast engine with 1 and 2 Dask workers on the same cases (``--cases``, from the
-   polar grid; the clusters' start-up is timed apart from the cases).
+1. Speed-up of the fast engine with 1 and 2 Dask workers (``--cases`` sampled from the polar grid):
+   both clusters stay up and ``--rounds`` alternate between them, half the cases a round, so that
+   the shared host's changing load falls on both alike; the median ratio is reported.
 2. Fast engine vs graph engine, per case (``--graph-cases``, each run by both engines here, in turn).
 
 ``--compare A B`` instead checks that two campaign tables hold the same rows (inputs and metrics;
@@ -44,6 +45,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cases", type=int, default=40, help="fast cases for the worker speed-up (default 40)")
     parser.add_argument("--graph-cases", type=int, default=2, help="cases run by both engines (default 2)")
+    parser.add_argument("--rounds", type=int, default=4, help="alternating rounds of the 1- and 2-worker runs (default 4)")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("TABLE_A", "TABLE_B"), help="compare two campaign tables instead")
     args = parser.parse_args()
     if args.compare:
@@ -60,27 +62,31 @@ def main() -> int:
 
     with open("/proc/loadavg") as f:
         print(f"load average at start: {f.read().split()[:3]}")
-    cases = load_grid("polar_ss5").cases()
-    # spread over the grid (every heading, design and speed), not the first speed's cases only
-    step = max(1, len(cases) // args.cases)
-    chosen = cases[::step][: args.cases]
-    walls = {}
-    with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
-        for n in (1, 2):
-            start = time.perf_counter()
-            with cluster_client(n, scratch_root=f"{tmp}/scratch") as client:
-                up = time.perf_counter() - start
-                client.run(lambda: None)
-                start = time.perf_counter()
-                progress = run_campaign(chosen, Path(tmp) / f"w{n}", client, progress=False)
-                walls[n] = time.perf_counter() - start
-            print(f"fast engine, {n} worker(s): {progress.done} cases ({progress.failed} failed) in {walls[n]:.1f} s "
-                  f"({walls[n] / len(chosen):.2f} s/case; cluster start-up {up:.1f} s)")
-        print(f"speed-up 2 workers vs 1: {walls[1] / walls[2]:.2f}x")
+    import numpy as np
 
+    cases = load_grid("polar_ss5").cases()
+    # a seeded sample over the whole grid (every heading, design and speed), not one corner of it
+    chosen = [cases[i] for i in sorted(np.random.default_rng(0).choice(len(cases), size=min(args.cases, len(cases)), replace=False))]
+    half = len(chosen) // 2
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp, \
+            cluster_client(1, scratch_root=f"{tmp}/scratch") as one, cluster_client(2, scratch_root=f"{tmp}/scratch") as two:
+        # both clusters stay up; rounds alternate between them so that a change of the host's load hits both alike
+        for r in range(args.rounds):
+            for n, client in ((1, one), (2, two)) if r % 2 == 0 else ((2, two), (1, one)):
+                subset = chosen[:half] if r % 2 == 0 else chosen[half:]
+                start = time.perf_counter()
+                progress = run_campaign(subset, Path(tmp) / f"r{r}w{n}", client, progress=False)
+                walls[n].append(time.perf_counter() - start)
+                assert progress.done == len(subset), progress
+            print(f"round {r + 1}: {len(subset)} cases, 1 worker {walls[1][-1]:.1f} s, 2 workers {walls[2][-1]:.1f} s, "
+                  f"speed-up {walls[1][-1] / walls[2][-1]:.2f}x")
+        ratios = [a / b for a, b in zip(walls[1], walls[2])]
+        print(f"fast engine speed-up 2 workers vs 1: median {np.median(ratios):.2f}x over {args.rounds} rounds "
+              f"(range {min(ratios):.2f}-{max(ratios):.2f}); 1 worker {np.median(walls[1]) / half:.2f} s/case")
         print(f"\nfast vs graph engine per case ({args.graph_cases} cases, {chosen[0].duration:g} s of sim time each):")
         domain = rosenv.private_domain(int(time.time()) % 97 + 3)
-        for case in [c for c in chosen if c.stabilizer is not None and math.degrees(c.heading) > 1][: args.graph_cases]:
+        for case in [c for c in chosen if c.stabilizer is not None and 1.0 < math.degrees(c.heading) < 179.0][: args.graph_cases]:
             start = time.perf_counter()
             fast = run_fast(replace(case, engine=Engine.FAST.value), Path(tmp))
             t_fast = time.perf_counter() - start
