@@ -90,12 +90,16 @@ def figure_polars(rows: list[dict], out: Path, tag: str) -> list[Path]:
         speeds = np.array(sorted({r["speed_kn"] for r in sel}))
         headings = np.array(sorted({r["heading_deg"] for r in sel}))
         cell = {(r["design"], r["speed_kn"], r["heading_deg"]): r for r in sel}
-        panels = [(d, "reduction") for d in designs] + [(d, "rms") for d in [REFERENCE, *designs]]
-        fig, axes = plt.subplots(1, len(panels), subplot_kw={"projection": "polar"}, figsize=(4.2 * len(panels), 4.6), squeeze=False)
+        # top row: each design's reduction (above its RMS); bottom row: the reference's RMS, then each design's
+        cols = 1 + len(designs)
+        fig, axes = plt.subplots(2, cols, subplot_kw={"projection": "polar"}, figsize=(4.6 * cols, 9.0), squeeze=False)
+        axes[0, 0].set_axis_off()
+        placed = [(axes[0, 1 + i], (d, "reduction")) for i, d in enumerate(designs)] + \
+                 [(axes[1, i], (d, "rms")) for i, d in enumerate([REFERENCE, *designs])]
         th_edges = np.radians(_edges(headings, 0.0, 180.0))
         r_edges = _edges(speeds, 0.0, float(speeds.max()) + 5.0)
         rms_max = max([r["roll_rms_mean_deg"] for r in sel if not math.isnan(r["roll_rms_mean_deg"])] + [1e-3])  # one scale for every RMS panel
-        for ax, (design, what) in zip(axes[0], panels):
+        for ax, (design, what) in placed:
             key_m, key_s = ("reduction_mean_pct", "reduction_sd_pct") if what == "reduction" else ("roll_rms_mean_deg", "roll_rms_sd_deg")
             grid_m = np.full((speeds.size, headings.size), np.nan)
             for i, v in enumerate(speeds):
