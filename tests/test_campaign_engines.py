@@ -49,8 +49,8 @@ def test_the_directions_the_file_holds_are_bit_identical_and_so_is_a_beam_sea(db
 def test_following_seas_meet_encounter_frequencies_below_the_database_and_the_plant_takes_them(dbs):
     """At 23 kn in quartering seas from astern (30 deg) part of the sea is met at |w_e| < 0.1 rad/s (the database's
     lowest): the excitation is taken at the wave frequency (inside the database) and the time-domain plant's radiation
-    is its memory kernel, valid at any frequency, so those components stay, as slow forcing."""
-    from ship_sim.cruise.waves import ittc_spectrum  # noqa: F401  (the sea realise draws)
+    is its fitted memory state space (K(0) = 0 by construction), so those components stay, as slow forcing."""
+    from ship_bridge.reproduce.roll import build_ship, simulate
 
     _, full = dbs
     quartering = WavesConfig(kind="irregular", significant_height=3.25, modal_period=9.7, direction=30 * DEG)
@@ -58,6 +58,8 @@ def test_following_seas_meet_encounter_frequencies_below_the_database_and_the_pl
     we = np.abs(encounter_frequency(field.wave_omega, U23, 30 * DEG))
     assert np.count_nonzero(we < full.omega_min) > 0 and np.all((field.wave_omega >= full.omega_min) & (field.wave_omega <= full.omega_max))
     assert np.all(np.isfinite(field.force(np.linspace(0, 300, 301))))
+    trace = simulate(build_ship(23.0, quartering, 3), None, switch_on=0.0, t_end=100.0)
+    assert np.all(np.isfinite(trace.roll)) and 0.2 * DEG < np.max(np.abs(trace.roll)) < 20 * DEG
 
 
 def _case(engine: str, stabilizer: bool, duration: float = 30.0):
