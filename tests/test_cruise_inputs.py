@@ -137,5 +137,8 @@ def test_frequency_outside_database(params, db):
     model = build_model(params, db)
     with pytest.raises(FrequencyRangeError, match="nominal-plant frequency"):
         linear_model(model, 2.5)
+    computed = load_database(db.source, symmetric_headings=False)  # the solver's directions only, 30..150 deg
+    with pytest.raises(FrequencyRangeError, match="wave direction 175.0 deg is outside the database directions"):
+        computed.excitation(np.array([0.5]), 175 * DEG)
     with pytest.raises(FrequencyRangeError, match="wave direction"):
-        db.excitation(np.array([0.5]), 175 * DEG)
+        db.excitation(np.array([0.5]), 181 * DEG)  # the loaded database reaches 180 by symmetry, not beyond
