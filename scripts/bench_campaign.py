@@ -91,7 +91,12 @@ def main() -> int:
             fast = run_fast(replace(case, engine=Engine.FAST.value), Path(tmp))
             t_fast = time.perf_counter() - start
             start = time.perf_counter()
-            graph = run_graph(replace(case, engine=Engine.GRAPH.value), Path(tmp), domain)
+            try:
+                graph = run_graph(replace(case, engine=Engine.GRAPH.value), Path(tmp), domain)
+            except RuntimeError as exc:  # a graph run whose log lost states: say so, go on
+                print(f"  {case.design} at {math.degrees(case.heading):g} deg: graph run failed after {time.perf_counter() - start:.1f} s: "
+                      f"{str(exc)[:200]}")
+                continue
             t_graph = time.perf_counter() - start
             diff = max(float(abs(getattr(fast, k) - getattr(graph, k)).max()) for k in ("roll", "heading", "fin", "pod"))
             print(f"  {case.speed_kn:g} kn, heading {math.degrees(case.heading):g} deg, Hs {case.significant_height:g} m T0 "

@@ -142,6 +142,7 @@ def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> S
     from ship_bridge.run import run_scenario
     from ship_msgs import topics as T
     from ship_msgs.convert import read_joint_state
+    from ship_sim.vessel import vessel_info
 
     logs = workdir / f"logs-{case.hash}"
     try:
@@ -149,9 +150,22 @@ def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> S
         states = [read_joint_state(m) for _, _, m in read_messages(result.log, [T.STATE.name])]
     finally:
         shutil.rmtree(logs, ignore_errors=True)
-    t = np.array([ns for ns, _ in states]) / NS  # as the fast engine's times, to the bit
+    stamps = np.array([ns for ns, _ in states], dtype=np.int64)
+    period_ns = int(round(vessel_info(case_vessel(case), case.speed_kn).sample_period * NS))
+    expected = np.arange(int(round(case.duration * NS / period_ns)) + 1, dtype=np.int64) * period_ns
+    if stamps.shape != expected.shape or np.any(stamps != expected):
+        # a log that lost states would give metrics of another series: fail the case (it is retried once)
+        raise RuntimeError(f"graph log {result.log} holds {stamps.size} states, expected {expected.size} at every "
+                           f"{period_ns / NS:g} s to {case.duration:g} s")
     rows = np.array([[j[name][0] for name in JOINTS] for _, j in states])
-    return _series(t, rows)
+    return _series(stamps / NS, rows)  # as the fast engine's times, to the bit
+
+
+def case_vessel(case: "Case") -> str:
+    """The vessel of the case's scenario template."""
+    from ship_sim.scenario import scenario_data
+
+    return scenario_data(case.scenario)[0]["vessel"]
 
 
 #: Engine -> ``run(case, workdir, domain_id) -> Series``.
