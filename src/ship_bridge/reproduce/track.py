@@ -249,17 +249,14 @@ def cross_currents(scenario) -> list[float]:
 
 def figures(results: dict, runs: dict, out: Path) -> list[str]:
     """Track plots over the planned route, and cross-track error and course over ground against time, per vessel."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ship_autopilot.supervision import AutopilotConfig
     from ship_autopilot.track import planned_path
+    from ship_base.figures import headless_pyplot
     from ship_base.units import wrap_to_pi
     from ship_sim.scenario import load_scenario
     from ship_sim.vessel import vessel_info
 
+    plt = headless_pyplot()
     written = []
     styles = {"ilos": dict(color="C0", lw=1.2), "los": dict(color="C3", lw=1.0, ls="--")}
     for vessel in VESSELS:
