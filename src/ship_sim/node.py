@@ -92,7 +92,7 @@ class PlantNode:
         self.i_steer = names.index(vessel.steering_joint)
         self.i_roll = names.index("roll") if "roll" in names else None  # roll only where the vessel models it
         self.i_sway = names.index("sway") if "sway" in names else None  # the Nomoto model has no sway
-        self._psi_v = self._heading_sway(0.0, self.x)
+        self._joints: Optional[tuple] = None  # (t_ns, position, velocity) of the present state: computed once per state
         pub = lambda topic: rosenv.publisher(self.node, topic)  # noqa: E731
         self.pub_state = pub(T.STATE)
         self.pub_clock = pub(T.CLOCK)
@@ -147,11 +147,12 @@ class PlantNode:
                     self.seas += 1
                 if self._new_current is not None:
                     self.current, self._new_current = self._new_current, None
+                start = self._heading_sway(d.t_ns)  # the state being left (as published)
                 self.x = self.vessel.step(d.t_ns / NS, self.x, d.u)
                 self.u = d.u
-                end = self._heading_sway(d.t_ns / NS + self.vessel.sample_period, self.x)
-                self.north_east = step_position(self.north_east, self._psi_v, end, self.surge, self.vessel.sample_period, self.current)
-                self._psi_v = end
+                self._joints = None
+                end = self._heading_sway(d.t_ns + self.protocol.dt_ns)
+                self.north_east = step_position(self.north_east, start, end, self.surge, self.vessel.sample_period, self.current)
             elif isinstance(d, PublishState):
                 self._publish_state(d.t_ns)
             elif isinstance(d, SendCourse):
@@ -176,15 +177,25 @@ class PlantNode:
         else:
             self.log.error(text)
 
-    def _heading_sway(self, t: float, x) -> tuple[float, float]:
-        """(psi [rad], v [m/s]) of state ``x``: what the position kinematics need."""
-        position, velocity = self.vessel.joint_state(t, x, self.u)
+    def _joints_at(self, t_ns: int) -> tuple:
+        """The vessel's joint positions and velocities [SI] of the present state at sim time ``t_ns``.
+
+        Computed once per state: the position kinematics (at the period's end) and the state's
+        publication (its start, the next period) both need them.
+        """
+        if self._joints is None or self._joints[0] != t_ns:
+            position, velocity = self.vessel.joint_state(t_ns / NS, self.x, self.u)
+            self._joints = (t_ns, position, velocity)
+        return self._joints[1], self._joints[2]
+
+    def _heading_sway(self, t_ns: int) -> tuple[float, float]:
+        """(psi [rad], v [m/s]) of the present state: what the position kinematics need."""
+        position, velocity = self._joints_at(t_ns)
         return float(position[self.i_yaw]), 0.0 if self.i_sway is None else float(velocity[self.i_sway])
 
     def _publish_state(self, t_ns: int) -> None:
         self.cpu.tick()
-        t = t_ns / NS
-        position, velocity = self.vessel.joint_state(t, self.x, self.u)
+        position, velocity = self._joints_at(t_ns)
         position = position.tolist()
         velocity = velocity.tolist()
         psi, sway = position[self.i_yaw], 0.0 if self.i_sway is None else velocity[self.i_sway]
@@ -201,7 +212,7 @@ class PlantNode:
         if self.pub_clock.get_subscription_count() > self._own_clock_readers:  # the recorder logs /clock from the state
             self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))
         if self.pub_wave is not None:
-            self.pub_wave.publish(self.conv.cdr.encode_float64(self.vessel.wave_elevation(t)))
+            self.pub_wave.publish(self.conv.cdr.encode_float64(self.vessel.wave_elevation(t_ns / NS)))
         if t_ns % HUMAN_PERIOD_NS == 0:  # the human edge at 1 Hz of sim time: a repeater display, not a data channel
             self.pub_heading.publish(self.conv.degrees_bytes(position[self.i_yaw], wrap=True))
             self.pub_rudder.publish(self.conv.degrees_bytes(position[self.i_steer]))
