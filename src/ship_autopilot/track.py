@@ -65,9 +65,7 @@ import numpy as np
 from ship_base.alarms import AlarmPanel, Level
 from ship_base.config import setting
 from ship_base.units import DEG, DEG_PER_MIN, wrap_to_pi
-from ship_sim.route import Leg, Route, TrackError, cross_track
-
-__all__ = ["Leg", "Route", "TrackError", "cross_track"]  # the route's geometry, re-exported for track control's users
+from ship_sim.route import Leg, Route, TrackError, cross_track  # noqa: F401  (the route's geometry, re-exported)
 
 TWO_PI = 2.0 * math.pi
 #: The integral acts only within this fraction of the lookahead distance of the leg (conditional integration).

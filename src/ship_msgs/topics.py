@@ -39,10 +39,12 @@ class Qos:
     reader whose discovery of the writer completes a few milliseconds late (the recorder at start
     up) still receives the first messages. The depth is also how far a reliable reader may fall
     behind before a keep-last writer overwrites what it has not acknowledged: a lockstep plant does
-    not wait for the recorder, and with 100 the recorder of a loaded host (load 8 on 2 cores, three
-    graphs) lost stretches of up to 40 s of sim time from a lockstep log; 1000 is 100 s at 10 Hz. The nodes subscribe VOLATILE (no stale history into a
-    controller), so a stock ``ros2 topic pub`` (volatile) talks to them and ``ros2 topic echo``
-    hears them. Topics that users publish (the setpoint) are volatile end to end.
+    not run ahead of the recorder by more than its log slack (:data:`LOGGED`), well inside 1000
+    periods (100 s at 10 Hz). With 100 and no slack, the recorder of a loaded host (load 8 on 2
+    cores, three graphs) lost stretches of up to 40 s of sim time from lockstep logs. The nodes
+    subscribe VOLATILE (no stale history into a controller), so a stock ``ros2 topic pub``
+    (volatile) talks to them and ``ros2 topic echo`` hears them. Topics that users publish (the
+    setpoint) are volatile end to end.
     """
 
     depth: int = 1000
@@ -252,12 +254,13 @@ LOGGED = Topic(
     "/recorder/logged", "std_msgs/msg/Header", RECORDER, (PLANT,),
     "the recorder's progress: stamp = the latest of this graph's states it has written, frame_id = the graph's body "
     "frame; a lockstep plant runs at most its log slack (20 s of sim time) ahead of it", "",
-    "every 20 states written", Qos(depth=10, durability=Durability.VOLATILE),
+    "every 2 s of sim time written", Qos(depth=10, durability=Durability.VOLATILE),
 )
 DIAGNOSTICS = Topic(
     "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),
     "alarms: status[i].name = <node>/<alarm> (off_heading, gyro_timeout, command_timeout, rejected_input, "
-    "no_valid_gains, controller_lost; in track mode cross_track, course_difference, wheel_over_pre_warning, end_of_track), level OK/WARN/ERROR, message text, values key/value details",
+    "no_valid_gains, controller_lost; in track mode cross_track, course_difference, wheel_over_pre_warning, end_of_track), "
+    "level OK/WARN/ERROR, message text, values key/value details",
     "", "when an alarm is raised or cleared, repeated every 10 s of sim time while active", Qos(depth=100),
 )
 

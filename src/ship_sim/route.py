@@ -19,7 +19,6 @@ class TrackError(ValueError):
     """A route, a track-control setting or an input is not what track control can use."""
 
 
-
 # ---- route ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Leg:
