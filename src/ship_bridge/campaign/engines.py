@@ -92,6 +92,7 @@ def run_fast(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Se
     from ship_autopilot.node import load_autopilot
     from ship_base.config import load
     from ship_base.units import NS
+    from ship_bridge.lockstep_loop import lockstep
     from ship_msgs import topics as T
     from ship_sim.scenario import Scenario, complete
     from ship_sim.vessel import load_vessel, vessel_info
@@ -106,33 +107,11 @@ def run_fast(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Se
     if T.STABILIZER in sc.controllers:
         stabilizer, _ = build_core(load_stabilizer_config(sc.stabilizer), load_vessel(vessel_info(sc.vessel, sc.speed_kn)),
                                    hold_heading=T.AUTOPILOT not in sc.controllers)
-    steer = info.actuators_of(T.AUTOPILOT)
-    stab = info.actuators_of(T.STABILIZER)
-    period_ns = int(round(vessel.sample_period * NS))
-    n = int(round(sc.duration / vessel.sample_period))
-    orders = {int(round(e.time / vessel.sample_period)): e.course for e in sc.setpoints}
-    names = list(vessel.joint_names)
-    i_yaw, cols = names.index("yaw"), [names.index(j) for j in JOINTS]
-    x = vessel.initial_state(sc.initial_heading)
-    u = np.zeros(len(vessel.command_names))
-    rows = np.empty((n + 1, len(JOINTS)))
-    for k in range(n + 1):
-        t_ns = k * period_ns
-        if k in orders:  # the plant sends an order before the state of its step, through the message's degrees
-            autopilot.set_course(math.radians(math.degrees(orders[k]) % 360.0) % (2.0 * math.pi))
-        position, velocity = vessel.joint_state(t_ns / NS, x, u)
-        position = position.tolist()
-        position[i_yaw] %= 2 * math.pi  # published compass-wrapped, as the plant does
-        rows[k] = [position[c] for c in cols]
-        if k == n:
-            break
-        joints = dict(zip(names, zip(position, velocity.tolist())))
-        contrib = [dict(zip(steer, (autopilot.state(t_ns, *joints["yaw"]).command,)))]
-        if stabilizer is not None:
-            contrib.append(dict(zip(stab, stabilizer.state(t_ns, joints).tolist())))
-        u = np.array([sum(c.get(name, 0.0) for c in contrib) for name in vessel.command_names])
-        x = vessel.step(t_ns / NS, x, u)
-    return _series(np.arange(n + 1) * period_ns / NS, rows)  # int64 ns / 1e9: the graph's stamps, to the bit
+    states = list(lockstep(sc, vessel, info, autopilot, stabilizer))
+    cols = [vessel.joint_names.index(j) for j in JOINTS]
+    rows = np.array([[s.position[c] for c in cols] for s in states])
+    t = np.array([s.t_ns for s in states], dtype=np.int64)
+    return _series(t / NS, rows)  # int64 ns / 1e9: the graph's stamps, to the bit
 
 
 def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Series:

@@ -85,53 +85,27 @@ def los_steady_error(lookahead: float, speed: float, cross_current: float) -> fl
 
 
 def simulate(scenario, settings, t_end: Optional[float] = None) -> TrackRun:
-    """The same run without the graph: the vessel model, the plant's position kinematics and the autopilot core.
+    """The same run without the graph: the vessel, the plant's position kinematics and the autopilot core in one process.
 
-    The loop the lockstep graph runs (state of step k out, the autopilot's answer held over the
-    period), in one process, for the autopilot alone (no stabilizer): for tests and tuning. On
-    the ore carrier it gives the graph's log to the last bit (measured on the track scenarios).
-    ``settings`` is the autopilot's :class:`~ship_autopilot.supervision.AutopilotConfig`.
+    :func:`ship_bridge.lockstep_loop.lockstep` for the autopilot alone (no stabilizer): for tests
+    and tuning. On the ore carrier it gives the graph's log to the last bit (measured on the track
+    scenarios). ``settings`` is the autopilot's :class:`~ship_autopilot.supervision.AutopilotConfig`.
     """
-    from ship_autopilot.core import AutopilotCore, Nav
+    from ship_autopilot.core import AutopilotCore
     from ship_autopilot.pd import load_gains
     from ship_base.units import NS
-    from ship_sim.position import NO_CURRENT, position_rate, step_position
+    from ship_bridge.lockstep_loop import lockstep
     from ship_sim.vessel import load_vessel, vessel_info
 
     info = vessel_info(scenario.vessel, scenario.speed_kn)
-    vessel = load_vessel(info, scenario.vessel_context())
     core = AutopilotCore(load_gains(scenario.gains), info.steering_limit, settings, info.sample_period, speed=info.speed)
     core.set_route(scenario.track_route().waypoints)
-    current = scenario.current or NO_CURRENT
-    dt = vessel.sample_period
-    names = vessel.joint_names
-    i_yaw, i_steer = names.index("yaw"), vessel.command_names.index(vessel.steering_joint)
-    i_sway = names.index("sway") if "sway" in names else None
-    u = [0.0] * len(vessel.command_names)
-    x = vessel.initial_state(scenario.initial_heading)
-    ne = np.array(scenario.start_position, dtype=float)
-    n = round((t_end if t_end is not None else scenario.duration) / dt) + 1
-    out = np.empty((n, 6))  # t, north, east, cog, leg, e
-    finished = np.zeros(n, dtype=bool)
-
-    def heading_sway(t: float, x) -> tuple[float, float, float]:
-        position, velocity = vessel.joint_state(t, x, u)  # the gyro's rate carries the disturbance at t
-        return float(position[i_yaw]), float(velocity[i_yaw]), 0.0 if i_sway is None else float(velocity[i_sway])
-
-    dt_ns = round(dt * NS)
-    psi, r, v = heading_sway(0.0, x)
-    for k in range(n):
-        t = k * dt_ns / NS  # as the plant counts time: integer nanoseconds (k * dt differs in the last bit)
-        n_dot, e_dot = position_rate(psi, info.speed, v, current)
-        reply = core.state(k * dt_ns, psi % (2 * math.pi), r, Nav(float(ne[0]), float(ne[1]), float(n_dot), float(e_dot)))
-        out[k] = (t, ne[0], ne[1], math.atan2(e_dot, n_dot) % (2 * math.pi), core.track.leg, reply.cross_track)
-        finished[k] = core.track.finished
-        u[i_steer] = reply.command
-        x = vessel.step(t, x, tuple(u))
-        psi1, r, v1 = heading_sway((k + 1) * dt_ns / NS, x)
-        ne = step_position(ne, (psi, v), (psi1, v1), info.speed, dt, current)
-        psi, v = psi1, v1
-    return TrackRun(out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4].astype(int), out[:, 5], finished)
+    rows, finished = [], []
+    for s in lockstep(scenario, load_vessel(info, scenario.vessel_context()), info, core, t_end=t_end):
+        rows.append((s.t_ns / NS, s.north, s.east, math.atan2(s.east_dot, s.north_dot) % (2 * math.pi), core.track.leg, s.reply.cross_track))
+        finished.append(core.track.finished)
+    out = np.array(rows)
+    return TrackRun(out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4].astype(int), out[:, 5], np.array(finished))
 
 
 def replay(log: str | Path, scenario, settings) -> TrackRun:
