@@ -347,3 +347,12 @@ def test_a_silent_recorder_is_given_up_on_after_the_log_wait():
 def test_without_a_recorder_in_the_run_nothing_waits_for_it():
     out = started(protocol(controllers=(), duration=10.0))
     assert isinstance(out[-1], Finished) and states(out)[-1] == 100 * STEP
+
+
+def test_a_lockstep_run_ends_only_once_the_recorder_has_its_last_state():
+    p = protocol(controllers=(), duration=1.0, log_slack=5.0, log_wait=5.0)
+    out = started(p)
+    assert states(out)[-1] == 10 * STEP and not p.done  # the last state is out; the log is not there yet
+    assert p.logged(1.0, 9 * STEP) == [] and not p.done
+    out = p.logged(1.1, 10 * STEP)
+    assert isinstance(out[-1], Finished) and out[-1].complete

@@ -296,6 +296,7 @@ class RecorderNode:
         self._reported_ns: Optional[int] = None  # the state stamp last reported on /recorder/logged
         self._relay_timer = self.node.create_timer(0.05, self._relay_due)
         self._tick_timer = self.node.create_timer(0.25, writer.tick)  # unfinished chunks and metadata of a quiet log
+        self._progress_timer = self.node.create_timer(0.25, self._report)  # the last states' progress too (a plant at its end waits)
         if stats_path is not None:  # kept current, so a recorder killed by SIGKILL still tells what it did
             self._stats_timer = self.node.create_timer(2.0, lambda: stats_path.write_text(json.dumps(self.stats(), indent=2)))
         for topic in topics:
@@ -332,8 +333,13 @@ class RecorderNode:
     def _state(self, cdr: bytes) -> None:
         """A state written (or refused) by the log-time rules; every :data:`REPORT_PERIOD_NS` of the graph's time, the progress."""
         self.times.state(cdr)
+        if self._reported_ns is None or self.times.clock_ns - self._reported_ns >= REPORT_PERIOD_NS:
+            self._report()
+
+    def _report(self) -> None:
+        """Publish the progress on /recorder/logged if it moved since the last report."""
         ns = self.times.clock_ns
-        if self._reported_ns is None or ns - self._reported_ns >= REPORT_PERIOD_NS:
+        if ns != self._reported_ns:
             self._reported_ns = ns
             self.pub_logged.publish(convert.header(ns, self.times.frame.decode()))
 

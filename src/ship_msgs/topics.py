@@ -253,8 +253,8 @@ ROLL_DEG = Topic(
 LOGGED = Topic(
     "/recorder/logged", "std_msgs/msg/Header", RECORDER, (PLANT,),
     "the recorder's progress: stamp = the latest of this graph's states it has written, frame_id = the graph's body "
-    "frame; a lockstep plant runs at most its log slack (20 s of sim time) ahead of it", "",
-    "every 2 s of sim time written", Qos(depth=10, durability=Durability.VOLATILE),
+    "frame; a lockstep plant runs at most its log slack (20 s of sim time) ahead of it, and ends once it has all", "",
+    "every 2 s of sim time written, and 4 times a wall second while it moves", Qos(depth=10, durability=Durability.VOLATILE),
 )
 DIAGNOSTICS = Topic(
     "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),

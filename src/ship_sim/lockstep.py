@@ -17,8 +17,9 @@ Lockstep (scenarios)
     autopilot's acknowledgement on ``/autopilot/set_course`` (so the change applies on the same
     step in every run). The recorder is waited for too, with slack: the plant integrates only
     while it is at most ``log_slack`` ahead of the latest state the recorder reports written
-    (``/recorder/logged``), so a recorder the host holds back loses no state to the writers'
-    keep-last history; after ``log_wait`` wall seconds without progress it goes on without it.
+    (``/recorder/logged``), and finishes only once the last state is written, so a recorder the
+    host holds back loses no state to the writers' keep-last history, nor the run's last states to
+    the plant's exit; after ``log_wait`` wall seconds without progress it goes on without it.
 Live
     A wall timer ticks; each tick integrates one period with the latest contributions and
     publishes the new state.
@@ -492,14 +493,20 @@ class PlantProtocol:
 
     def _advance(self, now: float) -> list[Decision]:
         if self.at_end():
+            if self._slack_ns is not None and self.logged_ns < self.t_ns:  # the end: the log's last states first
+                return self._wait_for_log(now)
             return self._finish(now)
-        if self._log_behind():  # resumed by the recorder's next report (logged), or given up on in poll
-            if self._log_wait_since is None:
-                self._log_wait_since = now
-                self.stats.log_waits += 1
-            return []
+        if self._log_behind():
+            return self._wait_for_log(now)
         self._log_wait_since = None
         return [self._integrate()] + self._begin_step(now)
+
+    def _wait_for_log(self, now: float) -> list[Decision]:
+        """Wait for the recorder: resumed by its next report (:meth:`logged`), or given up on in :meth:`poll`."""
+        if self._log_wait_since is None:
+            self._log_wait_since = now
+            self.stats.log_waits += 1
+        return []
 
     def _integrate(self) -> Integrate:
         decision = Integrate(self.t_ns, self.command_vector())
