@@ -51,16 +51,20 @@ def foxglove_client(port: int, topics: list[str], n: int) -> dict:
     from websockets.sync.client import connect
 
     out: dict = {"channels": {}, "messages": {t: [] for t in topics}}
+
+    def advertised(m) -> None:  # the server may advertise its channels over several messages, before and after a subscription
+        if isinstance(m, str) and json.loads(m)["op"] == "advertise":
+            out["channels"].update({c["topic"]: c for c in json.loads(m)["channels"]})
+
     with connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=10) as ws:
         end = time.monotonic() + 10
         while not all(t in out["channels"] for t in topics) and time.monotonic() < end:
-            m = ws.recv(timeout=5)
-            if isinstance(m, str) and json.loads(m)["op"] == "advertise":
-                out["channels"].update({c["topic"]: c for c in json.loads(m)["channels"]})
+            advertised(ws.recv(timeout=5))
         subs = {i: t for i, t in enumerate(topics)}
         ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": i, "channelId": out["channels"][t]["id"]} for i, t in subs.items()]}))
         while any(len(v) < n for v in out["messages"].values()) and time.monotonic() < end + 10:
             m = ws.recv(timeout=5)
+            advertised(m)
             if isinstance(m, bytes) and m[0] == 1:  # message data: op, subscription id, log time [ns], payload
                 _, sub, log_time = struct.unpack_from("<BIQ", m, 0)
                 out["messages"][subs[sub]].append((log_time, m[13:]))

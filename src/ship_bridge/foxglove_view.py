@@ -43,7 +43,6 @@ class FoxgloveView:
         from ship_bridge.bag import message_definition
 
         self._context = foxglove.Context()  # its own: nothing else in the process logs to these channels
-        self.server = foxglove.start_server(name="ship-bridge", host=HOST, port=port, context=self._context)
         self.now_ns = 0  # sim time of the latest state: the log time of every message, as in the recorder's log
         self.relayed = 0
         self.key = key
@@ -54,6 +53,8 @@ class FoxgloveView:
             schema = foxglove.Schema(name=topic.type_name, encoding="ros2msg", data=message_definition(topic.type_name).encode())
             self._channels[topic.name] = foxglove.Channel(topic.name, schema=schema, message_encoding="cdr", context=self._context)
             node.create_subscription(topic.msg_class, topic.name, self._relay(topic), topic.qos.recorder(), raw=True)
+        # started once every channel exists: a client that connects sees the whole contract in its first advertisement
+        self.server = foxglove.start_server(name="ship-bridge", host=HOST, port=port, context=self._context)
 
     @property
     def port(self) -> int:
