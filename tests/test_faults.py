@@ -234,9 +234,21 @@ def test_a_killed_plant_is_reported_and_the_run_incomplete(tmp_path, ros_context
 
 
 @graph
+def _catches_sigint(pid: int) -> bool:
+    """The process has a handler for SIGINT (its ``SigCgt`` mask in /proc)."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    caught = int(next(line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:")), 16)
+    return bool(caught & (1 << (signal.SIGINT - 1)))
+
+
 def test_ctrl_c_before_the_graph_starts_exits_0_with_one_line(tmp_path):
-    proc = subprocess.Popen([*BRINGUP, "--log-dir", str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(0.3)  # still checking its configuration
+    # Started with SIGINT ignored, as a background job is: Python then installs no handler of its own, so the first
+    # handler is scripts/bringup.py's, which keeps a Ctrl-C that comes while it imports and checks its configuration.
+    # The signal goes once that handler is in place, not after a guessed delay (0.3 s was still Python's start-up
+    # on a loaded host, and an ignored signal was lost).
+    proc = subprocess.Popen([*BRINGUP, "--log-dir", str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    _wait_for(lambda: _catches_sigint(proc.pid), 30.0, "bringup's SIGINT handler")
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0 and "Traceback" not in err, err
