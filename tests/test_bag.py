@@ -332,6 +332,21 @@ def test_log_times_are_the_graphs_whatever_arrives():
     assert lt.clock_ns == 4 * step
 
 
+def test_a_late_answer_of_the_graphs_own_is_logged_at_its_stamp_not_as_evidence():
+    """A controller held back by a loaded host answers a state two minutes past: signed, it is the graph's, in order."""
+    from ship_msgs import convert as C
+
+    lt, key, out = _times()
+    own, s = "g1/base_link_frd", 1_000_000_000
+    for k in range(1201):  # the graph's states, 0.1 s apart, to 120 s
+        lt.state(C.signed_joint_state(key, T.STATE.name, k * s // 10, own, ["yaw"], [0.0]))
+    lt.signed(T.RUDDER_COMMAND.name, C.signed_joint_state(key, T.RUDDER_COMMAND.name, 0, own, ["rudder"], [0.1]))
+    lt.signed(T.RUDDER_COMMAND.name, C.signed_joint_state(key, T.RUDDER_COMMAND.name, s // 10, own, ["rudder"], [0.1]))
+    assert out[-2:] == [(T.RUDDER_COMMAND.name, 0), (T.RUDDER_COMMAND.name, s // 10)] and lt.refused == 0
+    lt.signed(T.RUDDER_COMMAND.name, C.signed_joint_state(key, T.RUDDER_COMMAND.name, 0, own, ["rudder"], [0.1]))  # older: a replay
+    assert out[-1] == (T.REFUSED_PREFIX + T.RUDDER_COMMAND.name, 120 * s) and lt.refused == 1
+
+
 def test_the_log_keeps_the_graphs_messages_without_their_tag_and_evidence_as_received():
     from ship_msgs import cdr
     from ship_msgs import convert as C

@@ -146,7 +146,9 @@ class LogTimes:
         if self._hold(self.signed, topic, cdr):
             return
         own = self._own(topic, cdr)
-        if own is None or not self.clock_ns - MAX_LAG_NS <= own[0] <= self.clock_ns + MAX_LEAD_NS:
+        # no lag bound: a controller that a loaded host held back answers a state long past, with the graph's key (its
+        # late answers went to the evidence beside two busy loops and 40 processes); a lead is a stamp no state has had
+        if own is None or own[0] > self.clock_ns + MAX_LEAD_NS:
             self._evidence(topic, cdr)
             return
         ns, plain = own
