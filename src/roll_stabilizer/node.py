@@ -18,15 +18,16 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from roll_stabilizer.config import FwLqrConfig, RollWeightConfig, StabilizerConfig, load_stabilizer_config
-from roll_stabilizer.controller import FwLqrController
 from roll_stabilizer.core import REQUIRED, StabilizerCore
-from roll_stabilizer.sharing import PodShareModel
+from roll_stabilizer.stabilizer import build_core, design_for
 from ship_base.alarms import AlarmName, Level, Throttle
 from ship_base.config import ConfigError, read_yaml, resolve
 from ship_base.units import NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import node_main
 
 ACTUATORS = ("fin", "pod")
 
@@ -68,7 +69,7 @@ class StabilizerNode:
         self.log = self.node.get_logger()
         self._throttle = Throttle()
         self.foreign = 0
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
         self.pub_command = rosenv.publisher(self.node, T.STABILIZER_COMMAND)
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
         self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
@@ -197,32 +198,6 @@ def build_design(mapping: dict) -> tuple[bool, StabilizerConfig]:
     return bool(mapping.get("enabled", True)), load(StabilizerConfig, {k: v for k, v in mapping.items() if k != "enabled"}, "stabilizer")
 
 
-def design_for(cfg: StabilizerConfig, vessel) -> tuple[Optional[FwLqrController], str]:
-    """The controller of ``cfg`` on ``vessel``'s linear model and a line for the log; (None, why) if the design fails."""
-    from roll_stabilizer.design import DesignError
-    from roll_stabilizer.stabilizer import design_stabilizer, plant_family
-
-    try:
-        design = design_stabilizer(cfg, plant_family(vessel), vessel.sample_period)
-    except DesignError as exc:
-        return None, f"design failed: {exc}"
-    return design.controller, (f"{design.method.value} on {[a.value for a in design.actuators]} at {design.design_frequency:.2f} rad/s, "
-                               f"designed in {design.design_time * 1e3:.0f} ms; on at t={cfg.switch_on_time:g} s")
-
-
-def build_core(cfg: StabilizerConfig, vessel, hold_heading: bool) -> tuple[StabilizerCore, str]:
-    """Design the gain for ``vessel`` and wrap it in a core; a failed design gives a core without gain.
-
-    Returns the core and a line for the log (the design, or why it failed).
-    """
-    pods = vessel.model.params.pods
-    pod_model = PodShareModel(pods.natural_frequency, pods.damping_ratio, vessel.sample_period)
-    controller, message = design_for(cfg, vessel)
-    if controller is None:  # run, hold zero and raise the alarm: the bridge must see it
-        message += "; fins and pods held at zero"
-    return StabilizerCore(controller, pod_model, cfg.switch_on_time, hold_heading), message
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m roll_stabilizer.node --run RUN.yaml``."""
     parser = argparse.ArgumentParser(prog="roll_stabilizer.node", description="Roll stabilizer: LQR / FW-LQR on fins and pods (paper 2).")
@@ -233,9 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write what the node saw as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
+    def prepare(key: LinkKey):
         from ship_sim.scenario import load_run
         from ship_sim.vessel import load_vessel, vessel_info
 
@@ -244,23 +217,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         design = read_yaml(resolve(spec.scenario.stabilizer, "stabilizer"))
         # the linear model the design needs: the vessel at the run's speed, without its sea
         vessel = load_vessel(vessel_info(spec.scenario.vessel, spec.scenario.speed_kn))
-        core, message = build_core(cfg, vessel, hold_heading=T.AUTOPILOT not in spec.scenario.controllers)
-    except (ConfigError, AttributeError) as exc:
-        print(f"stabilizer: {exc}", file=sys.stderr)
-        return 2
+        try:
+            core, message = build_core(cfg, vessel, hold_heading=T.AUTOPILOT not in spec.scenario.controllers)
+        except AttributeError as exc:  # a vessel without fins and pods
+            raise ConfigError(str(exc)) from None
 
-    def make() -> StabilizerNode:
-        node = StabilizerNode(core, spec.graph_id, key, args.wait_for, controllers=spec.scenario.controllers, design=design,
-                              redesign=lambda c: design_for(c, vessel))
-        (node.log.info if core.controller is not None else node.log.error)(message)
-        return node
+        def make() -> StabilizerNode:
+            node = StabilizerNode(core, spec.graph_id, key, args.wait_for, controllers=spec.scenario.controllers, design=design,
+                                  redesign=lambda c: design_for(c, vessel))
+            (node.log.info if core.controller is not None else node.log.error)(message)
+            return node
 
-    try:
-        rosenv.run_node(make, ros_args, stats=args.stats)
-    except ConfigError as exc:  # a parameters file with a bad value
-        print(f"stabilizer: {exc}", file=sys.stderr)
-        return 2
-    return 0
+        return make
+
+    return node_main(T.STABILIZER, prepare, ros_args, stats=args.stats)
 
 
 if __name__ == "__main__":

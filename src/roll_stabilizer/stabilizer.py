@@ -2,7 +2,9 @@
 
 This is what the node (and ``scripts/reproduce.py roll``) calls at start-up: choose the design
 plant (nominal plant by eq. 27 or a fixed frequency), select the actuator columns, design the
-gain by LQR or FW-LQR, and wrap it into a :class:`~roll_stabilizer.controller.FwLqrController`.
+gain by LQR or FW-LQR, and wrap it into a :class:`~roll_stabilizer.controller.FwLqrController`;
+:func:`build_core` puts it in the node's :class:`~roll_stabilizer.core.StabilizerCore` (the campaign's fast
+engine builds the same core without ROS).
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ import numpy as np
 
 from roll_stabilizer.config import DesignMethod, StabilizerConfig
 from roll_stabilizer.controller import FwLqrController, controller_from_gain
+from roll_stabilizer.core import StabilizerCore
 from roll_stabilizer.design import (
     STATE_NAMES,
     Actuator,
     AugmentedPlant,
+    DesignError,
     LqrResult,
     NominalPlant,
     PlantModel,
@@ -31,6 +35,7 @@ from roll_stabilizer.design import (
     output_weight,
     select_inputs,
 )
+from roll_stabilizer.sharing import PodShareModel
 
 
 @dataclass(frozen=True)
@@ -135,3 +140,26 @@ def plant_family(vessel) -> PlantModel:
         return lm.A, lm.B, lm.E, lm.C
 
     return model
+
+
+def design_for(cfg: StabilizerConfig, vessel) -> tuple[Optional[FwLqrController], str]:
+    """The controller of ``cfg`` on ``vessel``'s linear model and a line for the log; (None, why) if the design fails."""
+    try:
+        design = design_stabilizer(cfg, plant_family(vessel), vessel.sample_period)
+    except DesignError as exc:
+        return None, f"design failed: {exc}"
+    return design.controller, (f"{design.method.value} on {[a.value for a in design.actuators]} at {design.design_frequency:.2f} rad/s, "
+                               f"designed in {design.design_time * 1e3:.0f} ms; on at t={cfg.switch_on_time:g} s")
+
+
+def build_core(cfg: StabilizerConfig, vessel, hold_heading: bool) -> tuple[StabilizerCore, str]:
+    """Design the gain for ``vessel`` and wrap it in a core; a failed design gives a core without gain.
+
+    Returns the core and a line for the log (the design, or why it failed).
+    """
+    pods = vessel.model.params.pods
+    pod_model = PodShareModel(pods.natural_frequency, pods.damping_ratio, vessel.sample_period)
+    controller, message = design_for(cfg, vessel)
+    if controller is None:  # run, hold zero and raise the alarm: the bridge must see it
+        message += "; fins and pods held at zero"
+    return StabilizerCore(controller, pod_model, cfg.switch_on_time, hold_heading), message

@@ -34,10 +34,11 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
-from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
+from ship_autopilot.pd import CourseReference, PDGains, autopilot_command, load_gains
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
 from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, check_route
 from ship_base.alarms import AlarmName, Level
+from ship_base.config import ConfigError, load_file, resolve
 from ship_base.stamps import Timeline
 from ship_base.units import NS, wrap_to_pi
 
@@ -51,7 +52,7 @@ def settings_mapping(gains_name: str, config_name: str) -> dict:
     A rate of turn or an acceleration limit of 0 stands for none (the file's ``null``), so that every
     setting is a number a ``ros2 param set`` can change.
     """
-    from ship_base.config import read_yaml, resolve
+    from ship_base.config import read_yaml
 
     settings = read_yaml(resolve(config_name, "autopilot"))
     gains = read_yaml(resolve(gains_name, "gains"))
@@ -318,3 +319,21 @@ class AutopilotCore:
         if self._resync_at is not None and now - self._resync_at >= self.config.rejected_clear:
             self.panel.clear(AlarmName.TIME_JUMP, f"gyro time steady for {self.config.rejected_clear:g} s")
             self._resync_at = None
+
+
+def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sample_period: float,
+                   engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None) -> tuple[AutopilotCore, Optional[str]]:
+    """The core from the run's gains and settings; invalid gains give a core without gains and the reason.
+
+    Raises
+    ------
+    ConfigError
+        The settings file is invalid (the node cannot run without them).
+    """
+    config = load_file(AutopilotConfig, resolve(config_name, "autopilot"))
+    problem = None
+    try:
+        gains: Optional[PDGains] = load_gains(gains_name)
+    except ConfigError as exc:  # run, but hold midships and raise the alarm: the bridge must see it
+        gains, problem = None, str(exc)
+    return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait, speed), problem

@@ -22,16 +22,18 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ship_autopilot.core import ENGAGE_WAIT, AutopilotCore, Nav, Reply, settings_from, settings_mapping
-from ship_autopilot.pd import PDGains, load_gains
+from ship_autopilot.core import AutopilotCore, Nav, Reply, load_autopilot, settings_from, settings_mapping
+from ship_autopilot.pd import PDGains
 from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.supervision import AutopilotConfig
 from ship_base.alarms import AlarmName, Throttle
-from ship_base.config import ConfigError, load_file, resolve
+from ship_base.config import ConfigError
 from ship_base.units import NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import node_main
 
 #: Wall s a restarted autopilot waits for the course in force (the console's latched order, delivered on matching).
 RESTART_ENGAGE_WAIT = 30.0
@@ -94,7 +96,7 @@ class AutopilotNode:
         self.log = self.node.get_logger()
         self._throttle = Throttle()
         self.foreign = 0
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
         self.pub_command = rosenv.publisher(self.node, T.RUDDER_COMMAND)
         self.pub_set_course = rosenv.publisher(self.node, T.SET_COURSE)
         self.pub_diag = rosenv.publisher(self.node, T.DIAGNOSTICS)
@@ -218,24 +220,6 @@ class AutopilotNode:
 
 
 
-def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sample_period: float,
-                   engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None) -> tuple[AutopilotCore, Optional[str]]:
-    """The core from the run's gains and settings; invalid gains give a core without gains and the reason.
-
-    Raises
-    ------
-    ConfigError
-        The settings file is invalid (the node cannot run without them).
-    """
-    config = load_file(AutopilotConfig, resolve(config_name, "autopilot"))
-    problem = None
-    try:
-        gains: Optional[PDGains] = load_gains(gains_name)
-    except ConfigError as exc:  # run, but hold midships and raise the alarm: the bridge must see it
-        gains, problem = None, str(exc)
-    return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait, speed), problem
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m ship_autopilot.node --run RUN.yaml``."""
     parser = argparse.ArgumentParser(prog="ship_autopilot.node", description="PD heading autopilot (paper 1, eq. 4).")
@@ -246,9 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write what the node saw as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
+    def prepare(key: LinkKey):
         from ship_sim.scenario import load_run
         from ship_sim.vessel import vessel_info
 
@@ -263,26 +245,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ConfigError(f"{args.run}: route: refused by the autopilot ({spec.scenario.autopilot} settings): "
                                   f"{core.panel.active[AlarmName.REJECTED_INPUT].message}")
         settings = settings_mapping(spec.scenario.gains, spec.scenario.autopilot)
-    except ConfigError as exc:
-        print(f"autopilot: {exc}", file=sys.stderr)
-        return 2
-    if problem:
-        print(f"autopilot: {problem}; no valid gains, rudder held midships", file=sys.stderr)
+        if problem:
+            print(f"autopilot: {problem}; no valid gains, rudder held midships", file=sys.stderr)
 
-    def make() -> AutopilotNode:
-        ap = AutopilotNode(core, info.steering_joint, spec.graph_id, key, args.wait_for, wait_for_course=args.restarted,
-                           controllers=spec.scenario.controllers, settings=settings)
-        if core.gains is not None:
-            ap.log.info(f"gains kp={core.gains.kp:g} kd={core.gains.kd:g} s; steering {info.steering_joint} "
-                        f"limit {math.degrees(info.steering_limit):g} deg")
-        return ap
+        def make() -> AutopilotNode:
+            ap = AutopilotNode(core, info.steering_joint, spec.graph_id, key, args.wait_for, wait_for_course=args.restarted,
+                               controllers=spec.scenario.controllers, settings=settings)
+            if core.gains is not None:
+                ap.log.info(f"gains kp={core.gains.kp:g} kd={core.gains.kd:g} s; steering {info.steering_joint} "
+                            f"limit {math.degrees(info.steering_limit):g} deg")
+            return ap
 
-    try:
-        rosenv.run_node(make, ros_args, stats=args.stats)
-    except ConfigError as exc:  # a parameters file with a bad value
-        print(f"autopilot: {exc}", file=sys.stderr)
-        return 2
-    return 0
+        return make
+
+    return node_main(T.AUTOPILOT, prepare, ros_args, stats=args.stats)
 
 
 if __name__ == "__main__":

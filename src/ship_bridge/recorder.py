@@ -33,6 +33,8 @@ from ship_msgs import convert, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_msgs.cdr import CdrError, encode_clock, header
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import STARTUP_FAILURE, run_node
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
 HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry"}
@@ -195,7 +197,7 @@ class RecorderNode:
         self.stats_path = stats_path
         self.node = Node(T.RECORDER, context=context)
         self.node.add_on_set_parameters_callback(rosenv.parameter_guard())  # log times are its own: no sim time
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
         self.oversized = 0
         self._tick_timer = self.node.create_timer(0.25, writer.tick)  # unfinished chunks and metadata of a quiet log
         if stats_path is not None:  # kept current, so a recorder killed by SIGKILL still tells what it did
@@ -230,7 +232,7 @@ class RecorderNode:
             self.times.unstamped(T.PARAMETER_EVENTS.name, cdr)
 
     def handled(self) -> int:
-        """Messages taken so far (what its exit waits on: see ``rosenv.spin``)."""
+        """Messages taken so far (what its exit waits on: see :func:`ship_runtime.process.spin`)."""
         return self.cpu.count
 
     def stats(self) -> dict:
@@ -254,7 +256,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         key = rosenv.link_key()
     except ValueError as exc:
         print(f"recorder: {exc}", file=sys.stderr)
-        return 2
+        return STARTUP_FAILURE
     graph_id = ""
     if args.run:
         from ship_sim.scenario import load_run
@@ -263,7 +265,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     writer = BagWriter(args.out, T.LOG_CHANNELS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
     times = LogTimes(writer.write, key, graph_id)
     try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.RECORDED, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
+        run_node(lambda: RecorderNode(writer, T.RECORDED, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
     finally:
         times.flush()
         writer.close()

@@ -1,5 +1,7 @@
-"""The environment the ROS 2 pip wheels need, set by the project rather than by the user; publisher,
-subscription and spin helpers every node uses.
+"""The environment the ROS 2 pip wheels need, set by the project rather than by the user; the run's key as bringup
+hands it down; publishers, subscriptions, the parameter guard and the graph watch on the contract's topics.
+
+A node process's life (bringup's gate, spinning, shutting down, the CPU meter) is :mod:`ship_runtime`'s.
 
 Measured on these machines (``shared/notes/ros2-pip-wheels.md``): ``ament_index_python`` needs
 ``AMENT_PREFIX_PATH`` (the venv does not set it), ``rclpy.init`` needs a writable log directory,
@@ -52,24 +54,6 @@ def configure(environ: dict[str, str] | None = None) -> dict[str, str]:
     return env
 
 
-#: The environment variable naming the file a node waits for before it creates its node: bringup's gate, opened once its
-#: claim on the ROS domain holds (a refused graph's nodes publish nothing).
-GATE_ENV = "SHIP_BRIDGE_GATE"
-
-
-def wait_at_gate(environ: dict[str, str] | None = None, poll: float = 0.02) -> bool:
-    """Wait until bringup's gate (:data:`GATE_ENV`) is open; False if a signal (bringup stopping it) came first."""
-    import time
-
-    gate = (os.environ if environ is None else environ).get(GATE_ENV)
-    try:
-        while gate and not os.path.exists(gate):
-            time.sleep(poll)
-    except KeyboardInterrupt:
-        return False
-    return True
-
-
 def link_key(environ: dict[str, str] | None = None):
     """The run's key that bringup handed down (:mod:`ship_msgs.auth`).
 
@@ -89,142 +73,6 @@ def link_key(environ: dict[str, str] | None = None):
         raise ConfigError(f"no {KEY_ENV} in the environment: the graph's nodes run under bringup (python scripts/bringup.py), "
                           "which hands them the run's key")
     return key
-
-
-def spin(executor, done=lambda: False, period: float = 0.05, drain: Callable[[], int] | None = None,
-         quiet: float = 0.5, drain_max: float = 3.0) -> str | None:
-    """Spin ``executor`` until ``done()`` or SIGINT/SIGTERM; return the signal's name, if any.
-
-    rclpy's EventsExecutor does not wake up on SIGINT by itself (measured here: ``spin()`` ignores
-    it), so the process's own handlers set a flag that the loop checks every ``period`` seconds.
-    Call after ``rclpy.init`` (which installs rclpy's handlers; these replace them).
-
-    With ``drain`` (a count of messages handled) the spin goes on after a signal until ``quiet``
-    wall seconds pass without a new message, ``drain_max`` at most: a recorder that a loaded host
-    holds back still writes what is queued for it (bringup stops it last, after everyone else).
-    """
-    import signal
-    import time
-
-    caught: list[str] = []
-
-    def handler(signum, frame):
-        caught.append(signal.Signals(signum).name)
-
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        while not caught and not done():
-            executor.spin_once(timeout_sec=period)
-        if caught and drain is not None:
-            end, last, seen = time.monotonic() + drain_max, time.monotonic(), drain()
-            while time.monotonic() < min(end, last + quiet):
-                executor.spin_once(timeout_sec=period)
-                handled = drain()
-                if handled != seen:
-                    seen, last = handled, time.monotonic()
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-    return caught[0] if caught else None
-
-
-class CpuMeter:
-    """CPU time a node spends between its first and its last handled messages (the run, not the imports).
-
-    ``tick()`` on every handled message; :meth:`summary` gives the count and the CPU microseconds
-    per message, which ``scripts/bench_graph.py`` prints per process. The process clock is read on
-    the first tick and every ``every`` ticks after it: reading it is a system call that costs more
-    than the work being measured.
-    """
-
-    def __init__(self, every: int = 256) -> None:
-        import time
-
-        self._clock = time.process_time
-        self.every = every
-        self.count = 0
-        self.first: float | None = None
-        self.last = 0.0
-        self.counted = 0  # messages between the first and the last clock reading
-
-    def tick(self) -> None:
-        self.count += 1
-        if self.count % self.every == 1 or self.every == 1:
-            now = self._clock()
-            if self.first is None:
-                self.first = now
-            self.last = now
-            self.counted = self.count - 1
-
-    def summary(self) -> dict[str, Any]:
-        import resource
-
-        cpu = (self.last - self.first) if self.first is not None else 0.0
-        usage = resource.getrusage(resource.RUSAGE_SELF)
-        return {"messages": self.count, "cpu_run_s": cpu, "cpu_us_per_message": cpu / self.counted * 1e6 if self.counted else None,
-                "cpu_total_s": usage.ru_utime + usage.ru_stime, "max_rss_kib": usage.ru_maxrss}
-
-
-def run_node(make, ros_args: list[str] | None = None, done_attr: str | None = None, stats: Path | None = None,
-             drain_attr: str | None = None, deliver: float = 1.0):
-    """Run one node process: ``rclpy.init``, build the wrapper with ``make()``, spin, shut down.
-
-    It first waits at bringup's gate (:func:`wait_at_gate`): stopped there, it returns None having created nothing.
-    ``make`` returns an object with a ``.node`` (an rclpy Node); with ``done_attr`` the spin ends
-    when that attribute of the object becomes true (the plant's end of run). With ``stats`` the
-    wrapper's ``stats()`` (a dict) is written there as JSON at exit. With ``drain_attr`` (a method
-    of the wrapper counting the messages it handled) the node takes what is queued before it
-    exits (:func:`spin`). ``deliver``: wall seconds to wait at its end for the readers to acknowledge what the node
-    published (:func:`delivered`); 1 s at most when a signal stopped it. Returns the wrapper (for the caller's summary), also after SIGINT/SIGTERM.
-    """
-    import json
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
-
-    if not wait_at_gate():
-        return None
-    rclpy.init(args=["--ros-args", *ros_args] if ros_args else None)
-    wrapper = None
-    try:
-        wrapper = make()
-        executor = EventsExecutor()
-        executor.add_node(wrapper.node)
-        if spin(executor, done=(lambda: getattr(wrapper, done_attr)) if done_attr else (lambda: False),
-                drain=getattr(wrapper, drain_attr) if drain_attr else None):
-            deliver = min(deliver, 1.0)  # stopped by a signal: bringup gives it a few seconds, and a killed reader never acks
-    except ExternalShutdownException:
-        deliver = min(deliver, 1.0)
-    finally:
-        if wrapper is not None:
-            delivered(wrapper.node, deliver)
-        rclpy.try_shutdown()
-        if stats is not None and wrapper is not None and hasattr(wrapper, "stats"):
-            stats.write_text(json.dumps(wrapper.stats(), indent=2))
-    return wrapper
-
-
-def delivered(node, timeout: float = 1.0) -> None:
-    """Wait until the readers have acknowledged what ``node`` published, ``timeout`` wall s in all at most.
-
-    A node that exits right after its last publish takes with it what a loaded reader has not yet
-    received (the shared-memory port overflows and the retransmission needs the writer): a lockstep
-    plant stopped by Ctrl-C lost its last 10 s of states to the recorder that way.
-    """
-    import time
-
-    from rclpy.duration import Duration
-
-    end = time.monotonic() + timeout
-    for pub in list(node.publishers):
-        left = end - time.monotonic()
-        if left <= 0.0:
-            break
-        try:
-            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
-        except RuntimeError:  # rclpy's InvalidHandle or RCLError: a publisher already destroyed, nothing to wait for
-            pass
 
 
 def publisher(node, topic) -> Any:
@@ -312,55 +160,3 @@ class GraphWatch:
                               nodes=",".join(names)[:200], topics=",".join(i.topic for i in self.found))
         else:
             self.panel.clear(AlarmName.FOREIGN_PUBLISHER, "only this graph's nodes publish its machine topics")
-
-
-SHM_DIR = Path("/dev/shm")
-
-
-def stale_shm_segments(names: set[str] | None = None, min_age_s: float = 0.0) -> set[str]:
-    """Fast DDS shared-memory segments (``/dev/shm/fastrtps_<id>``) that no living process maps.
-
-    A process killed by SIGKILL leaves its segments behind (measured: 5 of 8 ``kill -9`` runs).
-    ``names`` limits the search; ``min_age_s`` spares segments younger than that (one a starting
-    process has created but not mapped yet). The ports (``fastrtps_port*``), shared by every
-    process, are never stale.
-    """
-    import re
-    import time
-
-    try:
-        present = set(os.listdir(SHM_DIR)) if names is None else set(names)
-    except OSError:
-        return set()
-    segments = {n for n in present if re.fullmatch(r"fastrtps_[0-9a-f]{16}", n)}
-    if not segments:
-        return set()
-    mapped: set[str] = set()
-    for pid in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            with open(f"/proc/{pid}/maps") as f:
-                mapped.update(line.rsplit("/dev/shm/", 1)[1].strip() for line in f if "/dev/shm/" in line)
-        except OSError:
-            continue
-    now = time.time()
-    out = set()
-    for n in segments - mapped:
-        try:
-            if now - (SHM_DIR / n).stat().st_mtime >= min_age_s:
-                out.add(n)
-        except OSError:
-            continue
-    return out
-
-
-def clean_stale_shm(names: set[str] | None = None, min_age_s: float = 10.0) -> list[str]:
-    """Remove :func:`stale_shm_segments` (and their ``_el`` lock files); returns what was removed."""
-    removed = []
-    for n in sorted(stale_shm_segments(names, min_age_s)):
-        for name in (n, f"{n}_el"):
-            try:
-                (SHM_DIR / name).unlink()
-                removed.append(name)
-            except OSError:
-                pass
-    return removed

@@ -19,11 +19,13 @@ from typing import Optional, Sequence
 
 
 from ship_base.alarms import AlarmName, Level, Throttle
-from ship_base.config import ConfigError, setting
+from ship_base.config import setting
 from ship_base.units import KNOT, NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import node_main
 from ship_sim.lockstep import Finished, Integrate, Log, PlantProtocol, PlantRun, PublishState, SendOrder, StartLive
 from ship_sim.position import NO_CURRENT, Current, position_rate, step_position
 from ship_sim.scenario import RunSpec, load_run
@@ -132,7 +134,7 @@ class PlantNode:
                 params.declare_info(self.node, name, value, what)
         self._timer = self.node.create_timer(0.02, self._poll)  # wall clock: connection wait + deadlines
         self._live_timer = None
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
 
     # ---- carrying out the protocol's decisions --------------------------------------------
     def _do(self, decisions) -> None:
@@ -372,31 +374,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write run statistics as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
-        spec = load_run(args.run)
-        info = vessel_info(spec.scenario.vessel, spec.scenario.speed_kn)
-        vessel = load_vessel(info, spec.scenario.vessel_context())
+    def prepare(key: LinkKey):
         from dataclasses import replace
 
-        run = replace(plant_run(spec), answer_timeout=args.answer_timeout)
-    except ConfigError as exc:
-        print(f"plant: {exc}", file=sys.stderr)
-        return 2
+        from ship_base.config import read_yaml
 
-    from ship_base.config import read_yaml
-
-    sea = read_yaml(args.run)["scenario"]
-    try:
+        spec = load_run(args.run)
         s = spec.scenario
-        rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, key, tuple(args.readers), sea=sea, start=s.start_position,
-                                          current=s.current or NO_CURRENT), ros_args, done_attr="done", stats=args.stats,
-                        deliver=DELIVER)
-    except ConfigError as exc:  # a parameters file with a bad value
-        print(f"plant: {exc}", file=sys.stderr)
-        return 2
-    return 0
+        info = vessel_info(s.vessel, s.speed_kn)
+        vessel = load_vessel(info, s.vessel_context())
+        run = replace(plant_run(spec), answer_timeout=args.answer_timeout)
+        sea = read_yaml(args.run)["scenario"]
+        return lambda: PlantNode(vessel, run, info, spec.graph_id, key, tuple(args.readers), sea=sea, start=s.start_position,
+                                 current=s.current or NO_CURRENT)
+
+    return node_main(T.PLANT, prepare, ros_args, done_attr="done", stats=args.stats, deliver=DELIVER)
 
 
 if __name__ == "__main__":
