@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ship_bridge import shm
 from ship_bridge.bag import read_messages
 from ship_bridge.run import children_of
 from ship_msgs import convert as C
-from ship_msgs import rosenv
 from ship_msgs import topics as T
 
 REPO = Path(__file__).resolve().parents[1]
@@ -65,7 +65,7 @@ def _states(log: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 
 def _orphan_segments(names: set[str]) -> set[str]:
     """DDS shared-memory segments among ``names`` that no living process maps (other graphs on the host may own some)."""
-    return rosenv.stale_shm_segments(names)
+    return shm.stale_shm_segments(names)
 
 
 class SimClock:
@@ -198,7 +198,7 @@ def test_the_leftover_check_sees_the_segments_of_a_killed_process():
     proc.wait()
     orphans = _orphan_segments(set(os.listdir("/dev/shm")) - before)
     assert orphans
-    removed = rosenv.clean_stale_shm(orphans, min_age_s=0.0)  # what bringup does at start (for segments over 10 s old)
+    removed = shm.clean_stale_shm(orphans, min_age_s=0.0)  # what bringup does at start (for segments over 10 s old)
     assert set(removed) >= orphans and not any(os.path.exists(f"/dev/shm/{n}") for n in removed)
 
 
