@@ -1,13 +1,16 @@
-"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- {ship_sim, ship_sensors} <- {ship_autopilot, roll_stabilizer} <- ship_bridge.
+"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- ship_runtime <- {ship_sim, ship_sensors} <-
+{ship_autopilot, roll_stabilizer} <- ship_bridge.
 
 Every import of every module under ``src/`` is read from its syntax tree, lazy imports inside
-functions included. An arrow to a package of the same or a higher layer fails, and so does ROS in
-a domain package's core (only its ``node.py`` talks to ROS).
+functions included, and so is every string that names a module under ``src/`` (``python -m``,
+``importlib``): an import the syntax tree would not show. An arrow to a package of the same or a
+higher layer fails, and so does ROS in a domain package's core (only its ``node.py`` talks to ROS).
 """
 
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 import textwrap
@@ -19,11 +22,11 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 #: Layer of each package; a module may import packages of lower layers only (and its own package).
-LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_sim": 2, "ship_sensors": 2, "ship_autopilot": 3, "roll_stabilizer": 3,
-          "ship_bridge": 4}
+LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_runtime": 2, "ship_sim": 3, "ship_sensors": 3, "ship_autopilot": 4,
+          "roll_stabilizer": 4, "ship_bridge": 5}
 #: What only a node (or the application) may import: ROS itself, its message packages, and ship_msgs' ROS side.
 ROS = ("rclpy", "rosidl", "builtin_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "diagnostic_msgs", "nav_msgs",
-       "geometry_msgs", "rcl_interfaces", "ship_msgs.convert", "ship_msgs.rosenv", "ship_msgs.cdr")
+       "geometry_msgs", "rcl_interfaces", "ship_msgs.convert", "ship_msgs.rosenv", "ship_msgs.cdr", "ship_runtime")
 DOMAIN = ("ship_sim", "ship_sensors", "ship_autopilot", "roll_stabilizer")
 #: Packages with no node at all: ROS in any of their modules fails.
 ROS_FREE = ("ship_base", "ship_nmea")
@@ -48,6 +51,17 @@ def _imports(path: Path, src: Path) -> list[tuple[int, str]]:
     return out
 
 
+def _module_strings(path: Path, src: Path) -> list[tuple[int, str]]:
+    """``(line, module)`` of every string in a file that is the dotted name of a module under ``src``."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)+", node.value):
+            where = src.joinpath(*node.value.split("."))
+            if where.with_suffix(".py").is_file() or (where / "__init__.py").is_file():
+                out.append((node.lineno, node.value))
+    return out
+
+
 def _modules():
     return sorted(p for p in SRC.rglob("*.py"))
 
@@ -69,6 +83,11 @@ def _problems(path: Path, src: Path = SRC) -> list[str]:
         ros = any(module == r or module.startswith(r + ".") for r in ROS)
         if ros and (own in ROS_FREE or (own in DOMAIN and path.name != "node.py")):
             problems.setdefault((line, "ros"), f"line {line}: {path.relative_to(src)} is ROS-free but imports {module}")
+    for line, module in _module_strings(path, src):
+        top = module.split(".")[0]
+        if top in LAYERS and top != own and LAYERS[top] >= LAYERS[own]:
+            problems.setdefault((line, "name"), f"line {line}: {own} (layer {LAYERS[own]}) names the module {module} (layer "
+                                                f"{LAYERS[top]}) in a string, an import pointing up")
     return list(problems.values())
 
 
@@ -85,6 +104,27 @@ def test_the_check_sees_lazy_upward_imports(tmp_path):
     bad.write_text("def f():\n    from ship_bridge.bag import load_log\n    from ship_msgs import convert\n    from . import lockstep\n")
     problems = _problems(bad, tmp_path)
     assert len(problems) == 2 and "imports ship_bridge.bag" in problems[0] and "ship_msgs.convert" in problems[1]
+
+
+def test_the_check_sees_module_names_in_strings(tmp_path):
+    """A module named in a string (``python -m``) is an import too: the contract naming a node fails, as it once did."""
+    for name in ("ship_sim/node.py", "ship_msgs/topics.py", "ship_bridge/supervisor.py"):
+        (tmp_path / name).parent.mkdir(exist_ok=True)
+        (tmp_path / name).write_text("")
+    (tmp_path / "ship_msgs" / "topics.py").write_text('NODES = {"plant": "ship_sim.node"}\nFILE = "ship_sim.png"\n')
+    (tmp_path / "ship_bridge" / "supervisor.py").write_text('CMD = ["-m", "ship_sim.node"]\n')  # downwards: the application's
+    problems = _problems(tmp_path / "ship_msgs" / "topics.py", tmp_path)
+    assert len(problems) == 1 and "names the module ship_sim.node (layer 3) in a string" in problems[0], problems
+    assert _problems(tmp_path / "ship_bridge" / "supervisor.py", tmp_path) == []
+
+
+def test_every_role_runs_a_node_module_the_application_imports():
+    """The graph's roles and their nodes: the contract declares the roles, bringup's supervisor imports each node."""
+    from ship_bridge.supervisor import NODE_MODULES
+    from ship_msgs import topics as T
+
+    assert set(NODE_MODULES) == {T.PLANT, T.RECORDER, *T.CONTROLLERS}
+    assert all(callable(m.main) and m.__spec__.origin.endswith(".py") for m in NODE_MODULES.values())
 
 
 def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():

@@ -131,9 +131,9 @@ def run_scenario(scenario: str | Path | Mapping[str, Any], *, log_dir: str | Pat
 
 def children_of(bringup_pid: int) -> dict[str, int]:
     """Pids of a bringup's node processes by role (from their command lines)."""
-    from ship_msgs import topics as T
+    from ship_bridge.supervisor import NODE_MODULES
 
-    modules = {**{c.module: r for r, c in T.CONTROLLERS.items()}, **{m: r for r, m in T.NODES.items()}}
+    modules = {m.__name__: r for r, m in NODE_MODULES.items()}
     out = {}
     listing = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(bringup_pid)], capture_output=True, text=True).stdout
     for line in listing.splitlines():

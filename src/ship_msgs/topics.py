@@ -360,12 +360,12 @@ MAX_JOINT_STATE_BYTES = 4096
 class Controller:
     """A controller of the graph, declared once: bringup starts it, the plant waits for it and takes its commands.
 
+    Its node (the module bringup runs) is the application's to name: :data:`ship_bridge.supervisor.NODE_MODULES`.
+
     Attributes
     ----------
     role : str
         Role and node name.
-    module : str
-        Its node, run as ``python -m module``.
     command : Topic
         The topic it commands on (one command per state, stamped with the state's stamp).
     owns : tuple of str
@@ -375,7 +375,6 @@ class Controller:
     """
 
     role: str
-    module: str
     command: Topic
     owns: tuple[str, ...]
     description: str
@@ -388,13 +387,9 @@ class Controller:
 
 #: The graph's controllers, by role.
 CONTROLLERS: dict[str, Controller] = {
-    AUTOPILOT: Controller(AUTOPILOT, "ship_autopilot.node", RUDDER_COMMAND, (STEERING,), "PD heading autopilot (paper 1, eq. 4)"),
-    STABILIZER: Controller(STABILIZER, "roll_stabilizer.node", STABILIZER_COMMAND, ("fin", "pod"),
-                           "roll stabilizer, LQR / FW-LQR on fins and pods (paper 2)"),
+    AUTOPILOT: Controller(AUTOPILOT, RUDDER_COMMAND, (STEERING,), "PD heading autopilot (paper 1, eq. 4)"),
+    STABILIZER: Controller(STABILIZER, STABILIZER_COMMAND, ("fin", "pod"), "roll stabilizer, LQR / FW-LQR on fins and pods (paper 2)"),
 }
-
-#: The graph's other nodes: role -> module run as ``python -m module``.
-NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder"}
 
 
 def by_name(name: str) -> Topic:
