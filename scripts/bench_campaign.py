@@ -56,8 +56,8 @@ def main() -> int:
     rosenv.configure()
     from dataclasses import replace
 
-    from ship_bridge.campaign.engines import Engine, run_fast, run_graph
-    from ship_bridge.campaign.grid import load_grid
+    from ship_bridge.campaign.engines import run_fast, run_graph
+    from ship_bridge.campaign.grid import Engine, load_grid
     from ship_bridge.campaign.runner import cluster_client, run_campaign
 
     with open("/proc/loadavg") as f:

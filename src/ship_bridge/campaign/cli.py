@@ -13,13 +13,12 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ship_bridge.campaign.engines import Engine
+from ship_bridge.campaign.grid import Engine, load_grid
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``scripts/campaign.py``."""
     from ship_base.config import ConfigError
-    from ship_bridge.campaign.grid import load_grid
 
     parser = argparse.ArgumentParser(prog="campaign.py", description=__doc__.split("\n\n")[0])
     parser.add_argument("grid", help="campaign grid: a YAML path or a name in config/campaigns")

@@ -5,8 +5,8 @@ speed, sea, heading, seed, gains and design) and give the same :class:`Series` o
 
 - :data:`Engine.FAST` runs, in this process, the objects the nodes run: the plant's vessel
   (``load_vessel``, its ``step`` and ``joint_state``), the autopilot's core
-  (:func:`ship_autopilot.node.load_autopilot`) and the stabilizer's core
-  (:func:`roll_stabilizer.node.build_core`, designed on the same vessel without its sea), in the
+  (:func:`ship_autopilot.core.load_autopilot`) and the stabilizer's core
+  (:func:`roll_stabilizer.stabilizer.build_core`, designed on the same vessel without its sea), in the
   lockstep order of :mod:`ship_sim.lockstep`: the state of step k (heading compass-wrapped, as the
   plant publishes it) goes to every controller, their contributions to one actuator add up, the
   plant integrates one period. The vectorised part is inside the plant (its period map); the
@@ -21,28 +21,19 @@ peak against the course in force (course keeping), fin and pod RMS, over the cas
 
 from __future__ import annotations
 
-import enum
 import math
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 import yaml
 
-if TYPE_CHECKING:
-    from ship_bridge.campaign.grid import Case
+from ship_bridge.campaign.grid import Case, Engine
 
 #: Joints a series keeps from ``/ship/state`` (the cruise ship's; positions [rad]).
 JOINTS = ("roll", "yaw", "fin", "pod")
-
-
-class Engine(str, enum.Enum):
-    """How a case is run."""
-
-    FAST = "fast"
-    GRAPH = "graph"
 
 
 @dataclass(frozen=True)
@@ -61,7 +52,7 @@ def _series(t: np.ndarray, rows: np.ndarray) -> Series:
     return Series(t=t, roll=rows[:, 0], heading=np.unwrap(rows[:, 1]), fin=rows[:, 2], pod=rows[:, 3])
 
 
-def scenario_mapping(case: "Case", workdir: Path) -> dict[str, Any]:
+def scenario_mapping(case: Case, workdir: Path) -> dict[str, Any]:
     """The scenario of ``case`` as YAML keys: its template with the case's inputs.
 
     The course schedule, initial heading and controller settings are the template's. A case with a
@@ -85,11 +76,11 @@ def scenario_mapping(case: "Case", workdir: Path) -> dict[str, Any]:
     return data
 
 
-def run_fast(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Series:
+def run_fast(case: Case, workdir: Path, domain_id: Optional[int] = None) -> Series:
     """The case's closed loop without ROS (module docstring); ``domain_id`` is unused."""
     from roll_stabilizer.config import load_stabilizer_config
-    from roll_stabilizer.node import build_core
-    from ship_autopilot.node import load_autopilot
+    from roll_stabilizer.stabilizer import build_core
+    from ship_autopilot.core import load_autopilot
     from ship_base.config import load
     from ship_base.units import NS
     from ship_bridge.lockstep_loop import lockstep
@@ -114,7 +105,7 @@ def run_fast(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Se
     return _series(t / NS, rows)  # int64 ns / 1e9: the graph's stamps, to the bit
 
 
-def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> Series:
+def run_graph(case: Case, workdir: Path, domain_id: Optional[int] = None) -> Series:
     """The case through bringup on ROS domain ``domain_id``, its log in ``workdir`` (removed after reading)."""
     from ship_base.units import NS
     from ship_bridge.bag import read_messages
@@ -140,7 +131,7 @@ def run_graph(case: "Case", workdir: Path, domain_id: Optional[int] = None) -> S
     return _series(stamps / NS, rows)  # as the fast engine's times, to the bit
 
 
-def case_vessel(case: "Case") -> str:
+def case_vessel(case: Case) -> str:
     """The vessel of the case's scenario template."""
     from ship_sim.scenario import scenario_data
 
@@ -148,10 +139,10 @@ def case_vessel(case: "Case") -> str:
 
 
 #: Engine -> ``run(case, workdir, domain_id) -> Series``.
-ENGINES: dict[Engine, Callable[["Case", Path, Optional[int]], Series]] = {Engine.FAST: run_fast, Engine.GRAPH: run_graph}
+ENGINES: dict[Engine, Callable[[Case, Path, Optional[int]], Series]] = {Engine.FAST: run_fast, Engine.GRAPH: run_graph}
 
 
-def course_in_force(case: "Case", t: np.ndarray) -> np.ndarray:
+def course_in_force(case: Case, t: np.ndarray) -> np.ndarray:
     """The course ordered at each of ``t`` [s] by the template's schedule (initial heading before the first) [rad]."""
     from ship_sim.scenario import load_scenario
 
@@ -162,7 +153,7 @@ def course_in_force(case: "Case", t: np.ndarray) -> np.ndarray:
     return course
 
 
-def metrics(case: "Case", s: Series) -> dict[str, float]:
+def metrics(case: Case, s: Series) -> dict[str, float]:
     """The case's row: roll, course keeping and actuator use over ``[window_start, duration]`` [deg].
 
     Roll RMS and peak; heading error (heading minus the course in force, wrapped to +-180 deg) RMS

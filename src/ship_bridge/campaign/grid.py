@@ -27,6 +27,7 @@ design file is a new case.
 
 from __future__ import annotations
 
+import enum
 import hashlib
 import itertools
 import json
@@ -37,10 +38,17 @@ from typing import Any, Literal, Optional
 
 from ship_base.config import ConfigError, load, read_yaml, resolve, setting
 from ship_base.units import DEG
-from ship_bridge.campaign.engines import Engine
 
 #: Bump when a case's inputs or metrics change meaning: every hash changes, nothing old is reused.
 SCHEMA_VERSION = 1
+
+
+class Engine(str, enum.Enum):
+    """How a case is run (:data:`ship_bridge.campaign.engines.ENGINES`)."""
+
+    FAST = "fast"
+    GRAPH = "graph"
+
 
 EngineName = Literal[tuple(e.value for e in Engine)]  # type: ignore[valid-type]
 MethodName = Literal["lqr", "fwlqr"]

@@ -32,8 +32,8 @@ from typing import Any, Callable, Iterator, Optional, Sequence
 from distributed import Client, LocalCluster, WorkerPlugin, as_completed, get_worker
 from tqdm import tqdm
 
-from ship_bridge.campaign.engines import ENGINES, Engine, metrics
-from ship_bridge.campaign.grid import Case
+from ship_bridge.campaign.engines import ENGINES, metrics
+from ship_bridge.campaign.grid import Case, Engine
 from ship_bridge.campaign.store import FAILED, OK, done_hashes, write_row
 
 #: Longest error text kept in a failed row [characters].
