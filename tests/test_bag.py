@@ -7,8 +7,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ship_bridge.bag import BagWriter, LogError, mcap_file, message_definition, read_messages, type_hash
+from ship_bridge.bag import BagWriter, LogError, mcap_file, read_messages
+from ship_bridge.schemas import message_definition, type_hash
 from ship_msgs import topics as T
+from ship_msgs.topics import TypeNotInstalled
 
 
 def _cdr():
@@ -62,9 +64,9 @@ def test_schema_text_has_dependencies_once_each():
 
 
 def test_unknown_type_is_a_clear_error():
-    with pytest.raises(LogError, match="not installed"):
+    with pytest.raises(TypeNotInstalled, match="not installed"):
         message_definition("std_msgs/msg/NoSuchType")
-    with pytest.raises(LogError, match="message package 'nav3_msgs'"):
+    with pytest.raises(TypeNotInstalled, match="message package 'nav3_msgs'"):
         message_definition("nav3_msgs/msg/Path")
 
 
@@ -134,7 +136,7 @@ def test_rosbag2_metadata_record_and_the_checker(tmp_path):
     """The MCAP carries rosbag2's ``rosbag2`` Metadata record; ``check_metadata`` accepts a fresh log."""
     from mcap.reader import make_reader
 
-    from ship_bridge.bag import check_metadata
+    from ship_bridge.log_check import check_metadata
 
     log = _write_small_log(tmp_path / "run")
     with open(mcap_file(log), "rb") as f:
@@ -253,7 +255,8 @@ def test_a_killed_recorders_file_is_reindexed_and_a_restarted_one_writes_the_nex
     the restarted recorder's file is listed after it. rosbags, mcap and metadata.yaml agree at each stage."""
     import warnings
 
-    from ship_bridge.bag import TruncatedLogWarning, check_metadata, read_raw, reindex, scan_log
+    from ship_bridge.bag import TruncatedLogWarning, read_raw, reindex, scan_log
+    from ship_bridge.log_check import check_metadata
     from ship_msgs import cdr
 
     log = _write_log(tmp_path / "run", 3000)

@@ -329,7 +329,7 @@ def test_a_second_graph_on_the_same_domain_is_refused(session):
 def test_a_killed_recorder_leaves_a_log_every_reader_opens(session):
     from rosbags.highlevel import AnyReader
 
-    from ship_bridge.bag import check_metadata
+    from ship_bridge.log_check import check_metadata
 
     log = _log(session)
     check_metadata(log)

@@ -304,7 +304,7 @@ def test_the_status_line_showed_heading_course_steering_roll_fin_and_alarms(live
 
 
 def test_the_foxglove_live_view_advertises_the_contract_and_relays_the_graphs_messages(live):
-    from ship_bridge.bag import message_definition
+    from ship_bridge.schemas import message_definition
     from ship_msgs.cdr import decode_float64
 
     fox = live["foxglove"]

@@ -18,7 +18,8 @@ import warnings
 import numpy as np
 import pytest
 
-from ship_bridge.bag import LogError, TruncatedLogWarning, check_metadata, load_log, mcap_file, read_messages, reindex
+from ship_bridge.bag import LogError, TruncatedLogWarning, load_log, mcap_file, read_messages, reindex
+from ship_bridge.log_check import check_metadata
 from ship_msgs import topics as T
 
 N_MAX = 4000

@@ -7,12 +7,12 @@ plugin writes it: profile ``ros2``, ``ros2msg`` schemas named ``pkg/msg/Type``, 
 (summary, statistics, messages in log-time order chunk by chunk), ``mcap_ros2`` decodes. Own code only for what
 they lack: each chunk handed to the OS at once and at least once a wall second, ``metadata.yaml`` kept current
 (a SIGKILL loses about a second); a file without footer re-indexed (for reading, or in place by :func:`reindex`).
+The schemas come from :mod:`ship_bridge.schemas`; :mod:`ship_bridge.log_check` checks ``metadata.yaml`` against the files.
 """
 
 from __future__ import annotations
 
 import io
-import json
 import os
 import struct
 import tempfile
@@ -30,6 +30,7 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from ship_bridge.schemas import message_definition, type_hash
 from ship_msgs.topics import Topic
 
 ROS_DISTRO = "jazzy"
@@ -46,42 +47,6 @@ class LogError(ValueError):
 
 class TruncatedLogWarning(UserWarning):
     """A log read up to its last complete chunk: the file has no footer (the recorder was killed)."""
-
-
-def _share_file(type_name: str, suffix: str) -> Path:
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-    pkg, kind, name = type_name.split("/")
-    try:
-        path = Path(get_package_share_directory(pkg)) / kind / f"{name}{suffix}"
-    except PackageNotFoundError:
-        raise LogError(f"message package {pkg!r} of type {type_name} is not installed") from None
-    if not path.is_file():
-        raise LogError(f"type {type_name} is not installed (no {path})")
-    return path
-
-
-def message_definition(type_name: str) -> str:
-    """The ``ros2msg`` schema of ``type_name``: its ``.msg`` text, then after 80 ``=`` and ``MSG: pkg/msg/Type`` each
-    dependency's once, breadth first (the dependencies from the type description rosidl installs, ``.json``)."""
-    desc = json.loads(_share_file(type_name, ".json").read_text())["type_description_msg"]
-    fields = {d["type_name"]: d["fields"] for d in (desc["type_description"], *desc["referenced_type_descriptions"])}
-    order, pending = [], [type_name]
-    while pending:
-        name = pending.pop(0)
-        if name not in order:
-            order.append(name)
-            pending += [f["type"]["nested_type_name"] for f in fields[name] if f["type"]["nested_type_name"]]
-    texts = [_share_file(name, ".msg").read_text().rstrip("\n") for name in order]
-    return "\n".join([texts[0], *(f"{'=' * 80}\nMSG: {n}\n{text}" for n, text in zip(order[1:], texts[1:]))]) + "\n"
-
-
-def type_hash(type_name: str) -> str:
-    """The RIHS01 type hash of ``type_name`` from the installed type description."""
-    hashes = {h["type_name"]: h["hash_string"] for h in json.loads(_share_file(type_name, ".json").read_text())["type_hashes"]}
-    if type_name not in hashes:
-        raise LogError(f"no type hash for {type_name}")
-    return hashes[type_name]
 
 
 @dataclass(frozen=True)
@@ -456,41 +421,3 @@ def read_messages(log: str | Path, topics: Sequence[str] | None = None, allow_tr
         except Exception as exc:  # the CDR decoder raises assorted errors on bad bytes
             raise LogError(f"{info.path}: message on {m.topic} at log time {m.log_time} ns does not decode as "
                            f"{ch.type_name}: {exc}") from None
-
-
-def check_metadata(log_dir: str | Path, contents: Optional[LogInfo] = None) -> LogInfo:
-    """Check that a log directory's ``metadata.yaml`` agrees with its MCAP; return what the MCAP holds.
-
-    Compared with what :func:`bag_information` makes of the files: version, storage, file names, start time,
-    duration, total and per-topic counts, and each topic's ``topic_metadata`` (type, format, QoS profiles, type
-    hash: rosbags reads no messages of a topic whose QoS differ); every channel with messages must be listed.
-    Raises :class:`LogError` listing every disagreement (or for a missing, unreadable or malformed metadata.yaml).
-    """
-    path, contents = Path(log_dir) / "metadata.yaml", contents or scan_log(log_dir)
-    if not path.is_file():
-        raise LogError(f"{log_dir}: no metadata.yaml (the recorder did not finish the log)")
-    want = {**bag_information([contents]), "relative_file_paths": [f.name for f in contents.files]}
-    try:
-        info = yaml.safe_load(path.read_text())["rosbag2_bagfile_information"]
-        problems = [f"version {info['version']} is newer than {METADATA_VERSION} (Jazzy)"] if info["version"] > METADATA_VERSION else []
-        got = {**info, "relative_file_paths": [Path(p).name for p in info["relative_file_paths"]]}
-        problems += [f"{key} is {got[key]}, the MCAP says {want[key]}" for key in
-                     ("storage_identifier", "relative_file_paths", "message_count", "starting_time", "duration") if got[key] != want[key]]
-        listed = {e["topic_metadata"]["name"]: {"message_count": e["message_count"], **e["topic_metadata"]}
-                  for e in info["topics_with_message_count"]}
-    except yaml.YAMLError as exc:
-        raise LogError(f"{path}: not valid YAML ({exc})") from None
-    except (KeyError, TypeError) as exc:
-        raise LogError(f"{path}: malformed rosbag2 metadata (missing or wrong key {exc})") from None
-    for name, entry in listed.items():
-        if name not in contents.channels:
-            problems.append(f"topic {name} is listed but the MCAP has no such channel")
-            continue
-        expected = {"message_count": contents.counts[name], **contents.channels[name].rosbag2()}
-        problems += [f"topic {name} has {key} {entry.get(key)}, the MCAP says {value}"
-                     for key, value in expected.items() if entry.get(key, "") != value]
-    unlisted = sorted(t for t, n in contents.counts.items() if n > 0 and t not in listed)
-    problems += [f"topics {unlisted} have messages in the MCAP but are not listed"] if unlisted else []
-    if problems:
-        raise LogError(f"{path} disagrees with {contents.path.name}: " + "; ".join(problems))
-    return contents

@@ -40,7 +40,7 @@ class FoxgloveView:
     def __init__(self, node, key: LinkKey, port: int = PORT):
         import foxglove  # bringup checked it is installed before the graph started
 
-        from ship_bridge.bag import message_definition
+        from ship_bridge.schemas import message_definition
 
         self._context = foxglove.Context()  # its own: nothing else in the process logs to these channels
         self.server = foxglove.start_server(name="ship-bridge", host=HOST, port=port, context=self._context)

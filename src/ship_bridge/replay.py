@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ship_base.units import NS
-from ship_bridge.bag import LogError, LogInfo, RawMessage, check_metadata, read_raw, scan_log
+from ship_bridge.bag import LogError, LogInfo, RawMessage, read_raw, scan_log
+from ship_bridge.log_check import check_metadata
 from ship_msgs import convert
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
