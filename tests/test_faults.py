@@ -262,7 +262,7 @@ def test_a_live_run_sails_in_its_vessels_sea_unless_the_flags_say_otherwise(tmp_
 
 def test_a_lockstep_log_that_lost_states_is_reported_incomplete():
     """A keep-last writer overwrites what a lagging recorder has not acknowledged: the summary must say so."""
-    from ship_bridge.summary import incompleteness
+    from ship_bridge.run_report import incompleteness
 
     plant = {"steps": 54000, "complete": True, "sim_time_s": 5400.0}
     assert incompleteness({"plant": plant, "states_logged": 54001, "duration_s": 5400.0}, lockstep=True) is None

@@ -15,7 +15,8 @@ import pytest
 
 from ship_base.config import load
 from ship_bridge.bag import BagWriter
-from ship_bridge.summary import log_metrics, print_summary
+from ship_bridge.run_report import print_summary
+from ship_bridge.summary import log_metrics
 from ship_msgs import cdr
 from ship_msgs import topics as T
 from ship_sim.scenario import Scenario, scenario_data

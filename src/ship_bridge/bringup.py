@@ -34,7 +34,8 @@ from ship_bridge.claim import Claim
 from ship_bridge.planning import node_args, plan, ros_args
 from ship_bridge.shm import clean_stale_shm
 from ship_bridge.status_node import status_loop
-from ship_bridge.summary import _finite_or_none, incompleteness, log_metrics, print_summary, recorder_gaps, rejections
+from ship_bridge.run_report import incompleteness, json_safe, print_summary, recorder_gaps, rejections
+from ship_bridge.summary import log_metrics
 from ship_bridge.supervisor import Child, Signals, Watch, start, stop
 from ship_msgs import rosenv
 from ship_msgs import topics as T
@@ -182,7 +183,7 @@ def _run(args: argparse.Namespace, env: dict[str, str], claim: Claim, signals: S
     summary["rejected"] = rejections(nodes)
     summary["incomplete"] = incompleteness(summary, p.spec.lockstep)
     print_summary(summary)
-    summary = _finite_or_none(summary)
+    summary = json_safe(summary)
     text = json.dumps(summary, indent=2)
     (p.log_dir / "summary.json").write_text(text)
     if args.summary_json:
