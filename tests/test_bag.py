@@ -7,51 +7,21 @@ from pathlib import Path
 import pytest
 import yaml
 
+import rosbags_cdr
 from ship_bridge.bag import BagWriter, LogError, mcap_file, read_messages
 from ship_bridge.schemas import message_definition, type_hash
 from ship_msgs import topics as T
 from ship_msgs.topics import TypeNotInstalled
 
 
-def _cdr():
-    """Serializers for the three types of the small log, from rosbags (an independent CDR implementation).
-
-    rclpy's ``serialize_message`` appends 8 stray bytes to a JointState (76 bytes where the wire
-    and a raw subscription carry 68; measured here), which strict readers refuse.
-    """
-    import numpy as np
-    from rosbags.typesys import Stores, get_typestore
-
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    Time, Header = ts.types["builtin_interfaces/msg/Time"], ts.types["std_msgs/msg/Header"]
-
-    def stamp(ns):
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-    def clock(ns):
-        return ts.serialize_cdr(ts.types["rosgraph_msgs/msg/Clock"](clock=stamp(ns)), T.CLOCK.type_name)
-
-    def state(ns, names, position, velocity):
-        msg = ts.types["sensor_msgs/msg/JointState"](
-            header=Header(stamp=stamp(ns), frame_id="base_link_frd"), name=names, position=np.asarray(position, float),
-            velocity=np.asarray(velocity, float), effort=np.zeros(0),
-        )
-        return ts.serialize_cdr(msg, T.STATE.type_name)
-
-    def float64(value):
-        return ts.serialize_cdr(ts.types["std_msgs/msg/Float64"](data=value), "std_msgs/msg/Float64")
-
-    return clock, state, float64
-
-
 def _write_small_log(directory: Path) -> Path:
-    clock, state, float64 = _cdr()
+    """A log of rosbags' CDR (an independent implementation, :mod:`rosbags_cdr`)."""
     w = BagWriter(directory, T.TOPICS)
     for k in range(20):
         ns = k * 100_000_000
-        w.write(T.CLOCK.name, clock(ns), ns)
-        w.write(T.STATE.name, state(ns, ["yaw", "rudder"], [0.1 * k, 0.0], [0.01, 0.0]), ns)
-    w.write(T.COURSE_SETPOINT.name, float64(30.0), 0)
+        w.write(T.CLOCK.name, rosbags_cdr.clock(ns), ns)
+        w.write(T.STATE.name, rosbags_cdr.joint_state(ns, ["yaw", "rudder"], [0.1 * k, 0.0], [0.01, 0.0]), ns)
+    w.write(T.COURSE_SETPOINT.name, rosbags_cdr.float64(30.0), 0)
     return w.close()
 
 

@@ -53,7 +53,7 @@ def test_clock_and_float64_equal_rclpy_bytes():
     assert cdr.encode_clock(1_500_000_000) == serialize_message(Clock(clock=C.stamp(1_500_000_000)))
     assert cdr.encode_float64(math.pi) == serialize_message(Float64(data=math.pi))
     assert cdr.decode_float64(serialize_message(Float64(data=-1e300))) == -1e300
-    assert cdr.decode_time(cdr.encode_clock(42)) == (0, 42)
+    assert cdr.header(cdr.encode_clock(42)) == (0, 42, "")
 
 
 @pytest.mark.parametrize("cut", [3, 5, 12, 20, 40])

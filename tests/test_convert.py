@@ -10,7 +10,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from ship_bridge.recorder import stamp_of
+from ship_msgs.cdr import stamp_of
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 

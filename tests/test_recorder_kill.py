@@ -15,9 +15,9 @@ import sys
 import time
 import warnings
 
-import numpy as np
 import pytest
 
+import rosbags_cdr
 from ship_bridge.bag import LogError, TruncatedLogWarning, load_log, mcap_file, read_messages, reindex
 from ship_bridge.log_check import check_metadata
 from ship_msgs import topics as T
@@ -26,29 +26,16 @@ N_MAX = 4000
 
 
 def _cdr_serializers():
-    """CDR from rosbags (an independent implementation; rclpy's serialize_message pads JointState)."""
-    from rosbags.typesys import Stores, get_typestore
-
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    Time, Header = ts.types["builtin_interfaces/msg/Time"], ts.types["std_msgs/msg/Header"]
-
-    def stamp(ns):
-        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-    def clock(ns):
-        return bytes(ts.serialize_cdr(ts.types["rosgraph_msgs/msg/Clock"](clock=stamp(ns)), T.CLOCK.type_name))
-
+    """CDR from rosbags (:mod:`rosbags_cdr`, an independent implementation; rclpy's serialize_message pads JointState)."""
     def state(ns, k, key):
         """(the state signed with ``key``, as the plant publishes it; the same without its tag, as the log keeps it)."""
-        def js(effort):
-            return ts.types["sensor_msgs/msg/JointState"](
-                header=Header(stamp=stamp(ns), frame_id=T.BODY_FRAME), name=["yaw", "rudder"],
-                position=np.array([0.001 * k, 0.0]), velocity=np.array([1e-4, 0.0]), effort=np.array(effort, dtype=float))
+        def js(effort=()):
+            return rosbags_cdr.joint_state(ns, ["yaw", "rudder"], [0.001 * k, 0.0], [1e-4, 0.0], effort)
 
-        plain = bytes(ts.serialize_cdr(js([]), T.STATE.type_name))
-        return bytes(ts.serialize_cdr(js(key.tag(T.STATE.name, plain[:-4])), T.STATE.type_name)), plain  # the tag signs all but effort
+        plain = js()
+        return js(key.tag(T.STATE.name, plain[:-4])), plain  # the tag signs all but effort
 
-    return clock, state
+    return rosbags_cdr.clock, state
 
 
 @pytest.mark.graph

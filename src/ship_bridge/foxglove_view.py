@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ship_bridge.recorder import stamp_of
+from ship_msgs.cdr import stamp_of
 from ship_msgs import convert
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey

@@ -32,7 +32,7 @@ from ship_bridge.bag import BagWriter
 from ship_msgs import convert, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
-from ship_msgs.cdr import CdrError, encode_clock, header
+from ship_msgs.cdr import encode_clock, stamp_of
 from ship_runtime.cpu import CpuMeter
 from ship_runtime.process import STARTUP_FAILURE, run_node
 
@@ -63,16 +63,6 @@ def is_parameter_change(cdr: bytes) -> bool:
     except Exception:  # noqa: BLE001 - any failure of the C deserialiser: keep the bytes
         return True
     return bool(event.changed_parameters or event.deleted_parameters)
-
-
-def stamp_of(cdr: bytes) -> tuple[Optional[int], str]:
-    """``(stamp [ns] or None, frame_id)`` of a payload that starts with a header; None for bytes that do not, or a
-    stamp that is no valid sim time."""
-    try:
-        sec, nanosec, frame = header(cdr)
-    except CdrError:
-        return None, ""
-    return (sec * NS + nanosec if sec >= 0 and 0 <= nanosec < NS else None), frame
 
 
 class LogTimes:

@@ -31,6 +31,7 @@ from ship_bridge.log_check import check_metadata
 from ship_msgs import convert
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from ship_msgs.cdr import stamp_of
 from ship_msgs.topics import TypeNotInstalled, message_class
 
 #: The names of the contract's signed JointState topics (:data:`ship_msgs.topics.SIGNED`), which a replay signs again.
@@ -138,14 +139,6 @@ def _qos_from_rosbag2(profiles: list[dict[str, Any]], fallback: Any) -> Any:
         return fallback
 
 
-def _stamp_ns(cdr: bytes) -> int:
-    """Nanoseconds of the stamp at the start of a stamped message's CDR (header or clock)."""
-    from ship_msgs.cdr import decode_time
-
-    sec, nanosec = decode_time(cdr[:12])
-    return sec * NS + nanosec
-
-
 def open_for_replay(log: str | Path, options: ReplayOptions) -> tuple[LogInfo, frozenset[str]]:
     """Validate a log and pick the topics to replay (the messages are streamed when replayed).
 
@@ -232,7 +225,7 @@ class Replayer:
     def _on_answer(self, topic: str, data: bytes) -> None:
         if self.options.key is not None and topic in SIGNED:
             data = convert.untagged(data, self.options.key, topic) or data
-        stamp = _stamp_ns(data) if any(h.answer == topic and h.match is Match.STAMP for h in self.options.handshakes) else -1
+        stamp = stamp_of(data)[0] if any(h.answer == topic and h.match is Match.STAMP for h in self.options.handshakes) else -1
         self.result.answers[topic].append(RawMessage(topic, stamp, bytes(data)))
         self._answer_stamps[topic].add(stamp)
 
@@ -278,7 +271,7 @@ class Replayer:
 
     def _await_answer(self, executor, h: Handshake, m: RawMessage, before: int) -> None:
         if h.match is Match.STAMP:
-            stamp = _stamp_ns(m.data)
+            stamp = stamp_of(m.data)[0]
             cond = lambda: stamp in self._answer_stamps[h.answer]  # noqa: E731
         else:
             cond = lambda: len(self.result.answers[h.answer]) > before  # noqa: E731

@@ -16,8 +16,9 @@ checks every function against rclpy's serializer and rosbags' deserializer.
 from __future__ import annotations
 
 import struct
-from typing import Sequence
+from typing import Optional, Sequence
 
+from ship_base.units import NS
 from ship_msgs.topics import MAX_JOINT_STATE_BYTES, MAX_JOINTS
 
 _LE = b"\x00\x01\x00\x00"  # CDR_LE encapsulation
@@ -55,7 +56,7 @@ def _put_doubles(out: bytearray, values: Sequence[float]) -> None:
 def _header_and_count(ns: int, frame_id: str, n: int) -> bytearray:
     """A ``std_msgs/Header`` stamped ``ns`` [sim ns] and the count of the sequence that follows it (JointState's names,
     DiagnosticArray's statuses)."""
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    sec, nanosec = divmod(int(ns), NS)
     out = bytearray(_LE)
     out += _TIME.pack(sec, nanosec)
     _put_string(out, frame_id)
@@ -189,6 +190,16 @@ def header(data: bytes) -> tuple[int, int, str]:
     return sec, nanosec, r.string()
 
 
+def stamp_of(data: bytes) -> tuple[Optional[int], str]:
+    """``(stamp [ns] or None, frame_id)`` of a payload that starts with a header; None for bytes that do not, or a
+    stamp that is no valid sim time."""
+    try:
+        sec, nanosec, frame = header(data)
+    except CdrError:
+        return None, ""
+    return (sec * NS + nanosec if sec >= 0 and 0 <= nanosec < NS else None), frame
+
+
 _ZERO_COVARIANCE = struct.pack("<36d", *([0.0] * 36))
 
 
@@ -199,7 +210,7 @@ def encode_odometry(ns: int, frame_id: str, child_frame_id: str, position: Seque
     ``position`` (x, y, z), ``orientation`` (x, y, z, w), ``linear`` and ``angular`` (x, y, z):
     fixed-size arrays of doubles, which CDR writes without a length.
     """
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    sec, nanosec = divmod(int(ns), NS)
     out = bytearray(_LE)
     out += _TIME.pack(sec, nanosec)
     _put_string(out, frame_id)
@@ -234,13 +245,7 @@ def encode_diagnostics(ns: int, frame_id: str, statuses: Sequence[tuple[int, str
 
 def encode_clock(ns: int) -> bytes:
     """``rosgraph_msgs/msg/Clock`` at ``ns`` [sim ns]."""
-    return _LE + _TIME.pack(*divmod(int(ns), 1_000_000_000))
-
-
-def decode_time(data: bytes) -> tuple[int, int]:
-    """``(sec, nanosec)`` of a ``rosgraph_msgs/Clock`` (or of any header's stamp)."""
-    r = _Reader(data, "Clock", 64)
-    return r.time()
+    return _LE + _TIME.pack(*divmod(int(ns), NS))
 
 
 def encode_float64(value: float) -> bytes:

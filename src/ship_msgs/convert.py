@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from ship_base.units import NS
 from ship_msgs import cdr
 from ship_msgs.auth import LinkKey
 from ship_msgs.topics import BODY_FRAME, DIAGNOSTICS, MAX_JOINTS, WORLD_FRAME
@@ -35,7 +36,6 @@ MAX_WAYPOINT_M = 1e7
 MAX_COURSE_DEG = 1e6
 #: Longest quoted value in an error text [characters].
 MAX_TEXT = 120
-NS = 1_000_000_000
 
 
 class InvalidMessage(ValueError):
