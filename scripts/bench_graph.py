@@ -53,6 +53,7 @@ PONG = textwrap.dedent("""
     from ship_msgs import rosenv
     rosenv.configure()
     from ship_msgs import topics as T
+    from ship_runtime.process import spin
     rclpy.init()
     node = rclpy.create_node("bench_pong")
     pub = node.create_publisher(T.STATE.msg_class, "/bench/pong", T.STATE.qos.to_rclpy())
@@ -60,7 +61,7 @@ PONG = textwrap.dedent("""
     ex = EventsExecutor()
     ex.add_node(node)
     try:
-        rosenv.spin(ex)
+        spin(ex)
     finally:
         rclpy.try_shutdown()
 """)

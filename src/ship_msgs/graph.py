@@ -66,7 +66,7 @@ class Intruders:
         return out
 
 
-#: The node-name prefix of a bringup's claim on its ROS domain (``ship_bridge.bringup.Claim``).
+#: The node-name prefix of a bringup's claim on its ROS domain (``ship_bridge.claim.Claim``).
 CLAIM_PREFIX = "ship_bridge_claim_"
 
 
