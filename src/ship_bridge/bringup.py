@@ -13,7 +13,8 @@ controller is declared there, not here.
 
 The parts, one room each: the run's plan (:mod:`ship_bridge.planning`), the domain claim
 (:mod:`ship_bridge.claim`), the process supervisor (:mod:`ship_bridge.supervisor`), the live
-status node (:mod:`ship_bridge.status_node`) and the summary (:mod:`ship_bridge.summary`).
+status node (:mod:`ship_bridge.status_node`), the stale shared memory (:mod:`ship_bridge.shm`), the
+log's figures (:mod:`ship_bridge.summary`) and the run's report (:mod:`ship_bridge.run_report`).
 """
 
 from __future__ import annotations
@@ -32,9 +33,9 @@ from typing import Any, Optional, Sequence
 from ship_base.config import ConfigError
 from ship_bridge.claim import Claim
 from ship_bridge.planning import node_args, plan, ros_args
+from ship_bridge.run_report import incompleteness, json_safe, print_summary, recorder_gaps, rejections
 from ship_bridge.shm import clean_stale_shm
 from ship_bridge.status_node import status_loop
-from ship_bridge.run_report import incompleteness, json_safe, print_summary, recorder_gaps, rejections
 from ship_bridge.summary import log_metrics
 from ship_bridge.supervisor import Child, Signals, Watch, start, stop
 from ship_msgs import rosenv
