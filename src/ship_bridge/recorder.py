@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -34,7 +35,7 @@ from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_msgs.cdr import encode_clock, stamp_of
 from ship_runtime.cpu import CpuMeter
-from ship_runtime.process import STARTUP_FAILURE, run_node
+from ship_runtime.process import node_main
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
 HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry"}
@@ -241,26 +242,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write what the recorder wrote as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
-    except ValueError as exc:
-        print(f"recorder: {exc}", file=sys.stderr)
-        return STARTUP_FAILURE
-    graph_id = ""
-    if args.run:
-        from ship_sim.scenario import load_run
+    with ExitStack() as closing:  # the log is finished however the node ends, the early messages flushed into it first
 
-        graph_id = load_run(args.run).graph_id
-    writer = BagWriter(args.out, T.LOG_CHANNELS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
-    times = LogTimes(writer.write, key, graph_id)
-    try:
-        run_node(lambda: RecorderNode(writer, T.RECORDED, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
-    finally:
-        times.flush()
-        writer.close()
-    return 0
+        def prepare(key: LinkKey):
+            graph_id = ""
+            if args.run:
+                from ship_sim.scenario import load_run
 
+                graph_id = load_run(args.run).graph_id
+            writer = BagWriter(args.out, T.LOG_CHANNELS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
+            closing.callback(writer.close)
+            times = LogTimes(writer.write, key, graph_id)
+            closing.callback(times.flush)
+            return lambda: RecorderNode(writer, T.RECORDED, times, args.stats)
+
+        return node_main(T.RECORDER, prepare, ros_args, stats=args.stats, drain_attr="handled")
 
 if __name__ == "__main__":
     sys.exit(main())
