@@ -219,7 +219,6 @@ class AutopilotNode:
                 "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
 
 
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: ``python -m ship_autopilot.node --run RUN.yaml``."""
     parser = argparse.ArgumentParser(prog="ship_autopilot.node", description="PD heading autopilot (paper 1, eq. 4).")
