@@ -127,6 +127,58 @@ def test_every_role_runs_a_node_module_the_application_imports():
     assert all(callable(m.main) and m.__spec__.origin.endswith(".py") for m in NODE_MODULES.values())
 
 
+def _cycle(src: Path) -> list[str]:
+    """A cycle of imports among the modules under ``src`` (a module and its own package aside), or []."""
+    modules = {".".join(p.relative_to(src).with_suffix("").parts).removesuffix(".__init__"): p for p in src.rglob("*.py")}
+    graph = {}
+    for name, path in modules.items():
+        graph[name] = set()
+        for _, module in _imports(path, src):
+            while module and module not in modules:  # `from pkg.mod import name`: the module, not the name
+                module = module.rpartition(".")[0]
+            if module and module != name and not name.startswith(module + "."):
+                graph[name].add(module)
+    done: set[str] = set()
+
+    def visit(name: str, path: list[str]) -> list[str]:
+        for dep in sorted(graph[name]):
+            if dep in path:
+                return path[path.index(dep):] + [dep]
+            if dep not in done:
+                found = visit(dep, path + [dep])
+                if found:
+                    return found
+        done.add(name)
+        return []
+
+    for name in sorted(graph):
+        found = [] if name in done else visit(name, [name])
+        if found:
+            return found
+    return []
+
+
+def test_no_module_imports_itself_round_a_circle():
+    """Two modules that import each other (once the campaign's engines and grid) are one room split in two."""
+    assert _cycle(SRC) == [], " -> ".join(_cycle(SRC))
+
+
+def test_the_circle_check_finds_one(tmp_path):
+    (tmp_path / "ship_bridge").mkdir()
+    (tmp_path / "ship_bridge" / "a.py").write_text("def f():\n    from ship_bridge.b import g\n")
+    (tmp_path / "ship_bridge" / "b.py").write_text("from ship_bridge import a\n")
+    assert _cycle(tmp_path) in (["ship_bridge.a", "ship_bridge.b", "ship_bridge.a"], ["ship_bridge.b", "ship_bridge.a", "ship_bridge.b"])
+
+
+def test_the_campaigns_fast_engine_imports_no_node():
+    """The ROS-free engine builds the cores with their factories (``load_autopilot``, ``build_core``), not from the nodes."""
+    from ship_bridge.supervisor import NODE_MODULES
+
+    nodes = {m.__name__ for m in NODE_MODULES.values()}
+    imported = {m for _, m in _imports(SRC / "ship_bridge" / "campaign" / "engines.py", SRC)}
+    assert not {m for m in imported if any(m == n or m.startswith(n + ".") for n in nodes)}
+
+
 def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():
     code = textwrap.dedent("""
         import sys
