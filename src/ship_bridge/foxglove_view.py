@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ship_bridge.recorder import stamp_of
+from ship_msgs.cdr import stamp_of
 from ship_msgs import convert
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
@@ -40,7 +40,7 @@ class FoxgloveView:
     def __init__(self, node, key: LinkKey, port: int = PORT):
         import foxglove  # bringup checked it is installed before the graph started
 
-        from ship_bridge.bag import message_definition
+        from ship_bridge.schemas import message_definition
 
         self._context = foxglove.Context()  # its own: nothing else in the process logs to these channels
         self.now_ns = 0  # sim time of the latest state: the log time of every message, as in the recorder's log

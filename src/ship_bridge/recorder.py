@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -32,7 +33,9 @@ from ship_bridge.bag import BagWriter
 from ship_msgs import convert, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
-from ship_msgs.cdr import CdrError, encode_clock, header
+from ship_msgs.cdr import encode_clock, stamp_of
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import node_main
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
 HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry"}
@@ -61,16 +64,6 @@ def is_parameter_change(cdr: bytes) -> bool:
     except Exception:  # noqa: BLE001 - any failure of the C deserialiser: keep the bytes
         return True
     return bool(event.changed_parameters or event.deleted_parameters)
-
-
-def stamp_of(cdr: bytes) -> tuple[Optional[int], str]:
-    """``(stamp [ns] or None, frame_id)`` of a payload that starts with a header; None for bytes that do not, or a
-    stamp that is no valid sim time."""
-    try:
-        sec, nanosec, frame = header(cdr)
-    except CdrError:
-        return None, ""
-    return (sec * NS + nanosec if sec >= 0 and 0 <= nanosec < NS else None), frame
 
 
 class LogTimes:
@@ -197,7 +190,7 @@ class RecorderNode:
         self.stats_path = stats_path
         self.node = Node(T.RECORDER, context=context)
         self.node.add_on_set_parameters_callback(rosenv.parameter_guard())  # log times are its own: no sim time
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
         self.oversized = 0
         self._tick_timer = self.node.create_timer(0.25, writer.tick)  # unfinished chunks and metadata of a quiet log
         if stats_path is not None:  # kept current, so a recorder killed by SIGKILL still tells what it did
@@ -232,7 +225,7 @@ class RecorderNode:
             self.times.unstamped(T.PARAMETER_EVENTS.name, cdr)
 
     def handled(self) -> int:
-        """Messages taken so far (what its exit waits on: see ``rosenv.spin``)."""
+        """Messages taken so far (what its exit waits on: see :func:`ship_runtime.process.spin`)."""
         return self.cpu.count
 
     def stats(self) -> dict:
@@ -251,26 +244,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write what the recorder wrote as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
-    except ValueError as exc:
-        print(f"recorder: {exc}", file=sys.stderr)
-        return 2
-    graph_id = ""
-    if args.run:
-        from ship_sim.scenario import load_run
+    with ExitStack() as closing:  # the log is finished however the node ends, the early messages flushed into it first
 
-        graph_id = load_run(args.run).graph_id
-    writer = BagWriter(args.out, T.LOG_CHANNELS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
-    times = LogTimes(writer.write, key, graph_id)
-    try:
-        rosenv.run_node(lambda: RecorderNode(writer, T.RECORDED, times, args.stats), ros_args, stats=args.stats, drain_attr="handled")
-    finally:
-        times.flush()
-        writer.close()
-    return 0
+        def prepare(key: LinkKey):
+            graph_id = ""
+            if args.run:
+                from ship_sim.scenario import load_run
 
+                graph_id = load_run(args.run).graph_id
+            writer = BagWriter(args.out, T.LOG_CHANNELS, chunk_size=args.chunk_kib * 1024, index=args.file_index)
+            closing.callback(writer.close)
+            times = LogTimes(writer.write, key, graph_id)
+            closing.callback(times.flush)
+            return lambda: RecorderNode(writer, T.RECORDED, times, args.stats)
+
+        return node_main(T.RECORDER, prepare, ros_args, stats=args.stats, drain_attr="handled")
 
 if __name__ == "__main__":
     sys.exit(main())
