@@ -1,4 +1,4 @@
-"""The plant's protocol without DDS: every rule of lockstep, live stepping, contributions, watchdogs and the console.
+"""The plant's stepper, arbiter and console without DDS: every rule of lockstep, live stepping, contributions, watchdogs and the console.
 
 Each test feeds :class:`PlantProtocol` the events the node would see and checks the decisions, in
 microseconds; the same rules were tested only through the node graph before (12-42 s a test).
@@ -76,7 +76,7 @@ def test_contributions_to_one_actuator_add_up():
 def test_an_answer_to_another_step_is_not_this_steps():
     p = protocol()
     started(p)
-    assert p.command(1.0, AP, STEP, {"pod": 0.2}) == [] and p.k == 0 and p.contrib[AP] == {}
+    assert p.command(1.0, AP, STEP, {"pod": 0.2}) == [] and p.k == 0 and p.arbiter.contrib[AP] == {}
     assert kinds(p.command(1.0, AP, 0, {"pod": 0.1})) == ["Integrate", "PublishState"]
 
 
@@ -101,7 +101,7 @@ def test_readmission_in_a_run_with_two_controllers():
     p.poll(2.0, connected=True)  # the stabilizer missed step 0: lost; step 1 waits for the autopilot only
     assert p.lost == {ST} and p.pending == {AP} and p.k == 1
     p.command(2.1, ST, 0, {"fin": 0.3})  # late answer to step 0 from a lost controller: taken, not readmitted
-    assert p.lost == {ST} and p.contrib[ST] == {"fin": 0.3}
+    assert p.lost == {ST} and p.arbiter.contrib[ST] == {"fin": 0.3}
     out = p.command(2.2, ST, STEP, {"fin": 0.2})  # the current step: back
     assert p.lost == set() and not p.panel.is_active("controller_lost/stabilizer") and kinds(out) == []
     out = p.command(2.3, AP, STEP, {"pod": 0.1})
@@ -111,7 +111,7 @@ def test_readmission_in_a_run_with_two_controllers():
 def test_a_scheduled_course_waits_for_the_autopilots_acknowledgement_of_that_order():
     p = protocol(setpoints=(SetpointEvent(time=0.0, course=math.radians(30)),))
     out = started(p)
-    assert out[1:] == [SendOrder(math.radians(30), 0)] and p.awaiting_ack == 0  # no state yet
+    assert out[1:] == [SendOrder(math.radians(30), 0)] and p.console.awaiting_ack == 0  # no state yet
     assert p.announced(1.0, math.radians(30), -1) == []  # an announcement of another stamp: not this order's
     assert states(p.announced(1.1, math.radians(30), 0)) == [0]  # stamped with the order's stamp: acknowledged
 
@@ -119,7 +119,7 @@ def test_a_scheduled_course_waits_for_the_autopilots_acknowledgement_of_that_ord
 def test_an_unacknowledged_course_goes_on_after_the_answer_timeout():
     p = protocol(setpoints=(SetpointEvent(time=0.0, course=0.5),), answer_timeout=6.0)
     started(p)
-    assert states(p.poll(6.7, connected=True)) == [0] and p.awaiting_ack is None
+    assert states(p.poll(6.7, connected=True)) == [0] and p.console.awaiting_ack is None
 
 
 def test_every_order_is_waited_for_whatever_its_value():
@@ -128,7 +128,7 @@ def test_every_order_is_waited_for_whatever_its_value():
     started(p)
     p.announced(1.0, 0.5, 0)
     out = p.command(1.1, AP, 0, {"pod": 0.0})
-    assert kinds(out) == ["Integrate", "SendOrder"] and p.awaiting_ack == STEP
+    assert kinds(out) == ["Integrate", "SendOrder"] and p.console.awaiting_ack == STEP
     assert states(p.announced(1.2, 0.5, STEP)) == [STEP]
 
 
@@ -136,7 +136,7 @@ def test_a_users_setpoint_is_the_course_in_force_at_once():
     p = protocol(lockstep=False, duration=None)
     p.poll(0.0, True)
     p.poll(0.6, True)
-    assert p.setpoint(math.radians(45.0)) == [SendOrder(math.radians(45.0), 0)] and p.course == pytest.approx(math.radians(45.0))
+    assert p.setpoint(math.radians(45.0)) == [SendOrder(math.radians(45.0), 0)] and p.console.course == pytest.approx(math.radians(45.0))
     assert p.setpoint(math.radians(45.0)) == [SendOrder(math.radians(45.0), 0)]  # the same again: an order like any other
     assert p.stats.orders == 2
 
@@ -153,7 +153,7 @@ def test_commands_from_roles_outside_the_run_or_for_actuators_they_do_not_own_ar
     p.command(1.0, ST, 0, {"fin": 0.5})
     p.command(1.0, AP, 0, {"fin": 0.5})
     assert p.stats.rejected == 2 and p.stats.rejected_by_reason == {"role": 1, "not_owned": 1}
-    assert p.contrib == {AP: {}} and p.k == 0 and p.panel.is_active("rejected_input")
+    assert p.arbiter.contrib == {AP: {}} and p.k == 0 and p.panel.is_active("rejected_input")
     alarm = p.panel.active["rejected_input"]
     assert ("count", "2") in alarm.values and "fin" in alarm.message
 
@@ -167,9 +167,9 @@ def test_stamps_from_the_future_and_live_commands_from_the_far_past_are_refused(
     assert p.t == pytest.approx(19.9)
     p.command(1.0, AP, int(21.0 * NS), {"pod": 0.1})  # 1.1 s ahead
     p.command(1.0, AP, int(9.8 * NS), {"pod": 0.1})  # 10.1 s behind
-    assert p.stats.rejected_by_reason == {"future": 1, "old": 1} and p.contrib[AP] == {}
+    assert p.stats.rejected_by_reason == {"future": 1, "old": 1} and p.arbiter.contrib[AP] == {}
     p.command(1.0, AP, int(10.0 * NS), {"pod": 0.1})  # 9.9 s behind: a live command may lag
-    assert p.contrib[AP] == {"pod": 0.1}
+    assert p.arbiter.contrib[AP] == {"pod": 0.1}
 
 
 def test_rejection_counts_are_exact_and_the_alarm_clears_with_the_final_count():
@@ -196,14 +196,14 @@ def test_a_silent_contribution_returns_to_neutral_after_the_hold_time():
     for _ in range(30):  # 3 s: the stabilizer commands on, the autopilot falls silent
         tick(p)
         p.command(1.0, ST, p.t_ns, {"fin": 0.2})
-    assert p.command_vector() == (0.2, 0.3)
+    assert p.arbiter.vector() == (0.2, 0.3)
     for _ in range(25):
         tick(p)
         p.command(1.0, ST, p.t_ns, {"fin": 0.2})
-    assert p.command_vector() == (0.2, 0.0)  # 5 s after its last command: the autopilot's pod share to zero
+    assert p.arbiter.vector() == (0.2, 0.0)  # 5 s after its last command: the autopilot's pod share to zero
     assert p.panel.is_active("command_timeout/autopilot") and not p.panel.is_active("command_timeout/stabilizer")
     p.command(1.0, AP, p.t_ns, {"pod": 0.1})  # it is back: only its own alarm clears
-    assert not p.panel.is_active("command_timeout/autopilot") and p.command_vector() == (0.2, 0.1)
+    assert not p.panel.is_active("command_timeout/autopilot") and p.arbiter.vector() == (0.2, 0.1)
 
 
 def test_live_ticks_publish_the_start_then_integrate_and_finish_at_the_end():
@@ -239,10 +239,10 @@ def test_a_live_command_stamped_before_the_last_one_taken_is_a_replay_and_refuse
     p = _live()
     for _ in range(5):
         tick(p)
-    assert p.command(1.0, AP, 4 * STEP, {"pod": 0.2}) == [] and p.contrib[AP] == {"pod": 0.2}
+    assert p.command(1.0, AP, 4 * STEP, {"pod": 0.2}) == [] and p.arbiter.contrib[AP] == {"pod": 0.2}
     out = p.command(1.1, AP, 2 * STEP, {"pod": -0.3})  # the graph's own command of 0.2 s, sent again
-    assert "replay" in p.stats.rejected_by_reason and p.contrib[AP] == {"pod": 0.2} and "before that of the last" in out[0].text
-    assert p.command(1.2, AP, 4 * STEP, {"pod": 0.1}) == [] and p.contrib[AP] == {"pod": 0.1}  # the same stamp: not older
+    assert "replay" in p.stats.rejected_by_reason and p.arbiter.contrib[AP] == {"pod": 0.2} and "before that of the last" in out[0].text
+    assert p.command(1.2, AP, 4 * STEP, {"pod": 0.1}) == [] and p.arbiter.contrib[AP] == {"pod": 0.1}  # the same stamp: not older
 
 
 def test_the_summary_says_whether_the_run_was_complete():

@@ -30,6 +30,11 @@ def wrap_to_pi(angle: np.ndarray | float) -> np.ndarray | float:
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def wrap_to_2pi(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap an angle [rad] to [0, 2 pi): a compass heading or course (a float stays a float)."""
+    return angle % (2.0 * math.pi)
+
+
 def same_angle(a: Optional[float], b: Optional[float]) -> bool:
     """Whether two headings [rad] are equal modulo 2 pi (None equals nothing)."""
     return a is not None and b is not None and abs(float(wrap_to_pi(a - b))) < 1e-9

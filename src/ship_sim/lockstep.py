@@ -1,11 +1,13 @@
-"""The plant's protocol, ROS-free: who waits for whom, command contributions, watchdogs, the console.
+"""The plant's stepper, ROS-free: who waits for whom, lockstep and live stepping, the watchdogs.
 
 :class:`PlantProtocol` is a state machine fed with events (the graph connected, a command came from
 a controller, a user's order, the autopilot announced a course, wall time passed, a live tick) that
-returns decisions for the plant node to carry out, in order (:class:`Integrate` the vessel one period,
+returns decisions for the plant node to carry out, in order (:class:`Integrate` the plant one period,
 :class:`PublishState`, :class:`SendOrder`, :class:`Log`, :class:`Finished`). It holds no vessel
 state and no ROS object, so every rule below is unit-tested in microseconds
-(``tests/test_lockstep.py``) and the node is plumbing around it and ``vessel.step``.
+(``tests/test_lockstep.py``) and the node is plumbing around it and the plant's transition
+(:mod:`ship_sim.plant`). Which commands are taken and what the actuators get is the arbiter's
+(:mod:`ship_sim.arbitration`); the course in force is the console's (:mod:`ship_sim.console`).
 
 Lockstep (scenarios)
     The state of step k goes out; the plant integrates one control period only when every
@@ -22,17 +24,11 @@ Live
     A wall timer ticks; each tick integrates one period with the latest contributions and
     publishes the new state.
 Both
-    - Contributions to one actuator from several controllers add up (the vessel clips the sum).
-    - A command is refused (counted, ``rejected_input``) when its role is not in the run, when it
-      names an actuator its role does not own (:data:`ship_msgs.topics.CONTROLLERS`), when it is
-      stamped more than ``max_lead`` in the future or, live, more than ``max_age`` in the past.
+    - A command the arbiter refuses is counted by its reason and alarmed (``rejected_input``);
+      the alarm clears after ``rejected_clear`` sim seconds without one.
     - Every contribution has a watchdog: silent for ``command_hold`` sim seconds, it returns to
       neutral (``command_timeout/<role>``).
-    - A command is refused when it is stamped before the last one taken from its role (a replay of
-      a past command of the graph's: its tag is valid, its time is over).
-    - The console keeps the course in force: the officer's orders and the users' setpoints (the
-      console is the one reader of ``/bridge/course_setpoint``), each published at once on the
-      latched ``/console/course_order``, from which a restarted autopilot reads it. The plant reads
+    - Every order of the console goes out at once on ``/console/course_order``. The plant reads
       nothing it writes.
 
 Times: ``now`` is wall time [s] (``time.monotonic()``), stamps are integer sim nanoseconds.
@@ -47,6 +43,8 @@ from typing import Optional, Union
 from ship_base.alarms import AlarmName, AlarmPanel, Level
 from ship_base.units import NS
 from ship_msgs import topics as T
+from ship_sim.arbitration import Arbiter
+from ship_sim.console import Console
 from ship_sim.scenario import SetpointEvent
 
 
@@ -112,7 +110,7 @@ class PlantRun:
 # ---- decisions ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Integrate:
-    """Advance the vessel one control period from ``t_ns`` with commands ``u`` (vessel command order) [rad]."""
+    """Advance the plant one control period from ``t_ns`` with commands ``u`` (vessel command order) [rad]."""
 
     t_ns: int
     u: tuple[float, ...]
@@ -190,29 +188,22 @@ class PlantProtocol:
     def __init__(self, run: PlantRun, sample_period: float, command_names: tuple[str, ...], owned: dict[str, tuple[str, ...]], now: float):
         self.run = run
         self.dt_ns = int(round(sample_period * NS))
-        self.command_names = command_names
-        self.owned = {role: frozenset(a) for role, a in owned.items()}
+        self.arbiter = Arbiter(run.controllers, owned, command_names, run.max_lead, None if run.lockstep else run.max_age, run.command_hold)
+        self.console = Console(run.setpoints)
         self.k = 0
-        self.contrib: dict[str, dict[str, float]] = {role: {} for role in run.controllers}
-        self.last_command_ns = {role: 0 for role in run.controllers}  # sim time the contribution was last renewed
-        self._last_stamp = {role: -1 for role in run.controllers}  # stamp of the last command taken
         self.pending: set[str] = set()
         self.deadline = math.inf
-        self.awaiting_ack: Optional[int] = None  # lockstep: the stamp of the order the autopilot is to acknowledge
-        self.next_event = 0
         self.started = False
         self.done = False
         self.stats = PlantStats(timeouts={c: 0 for c in run.controllers})
         self.panel = AlarmPanel("plant")
         self.lost: set[str] = set()
         self.missed = {c: 0 for c in run.controllers}
-        self.course: Optional[float] = None  # the console's course in force [rad, 0..2 pi)
         self._created = now
         self._connected_at: Optional[float] = None
         self._published = False  # live: the state at t = 0 is out
         self._last_rejected_ns: Optional[int] = None
         self._end_ns = None if run.duration is None else int(round(run.duration * NS))
-        self._hold_ns = int(round(run.command_hold * NS))
 
     # ---- time ----------------------------------------------------------------------------
     @property
@@ -226,10 +217,6 @@ class PlantProtocol:
     def at_end(self) -> bool:
         """True once the state at t = duration has been published: nothing more to integrate."""
         return self._end_ns is not None and self.t_ns >= self._end_ns
-
-    def command_vector(self) -> tuple[float, ...]:
-        """The summed contributions per actuator, in the vessel's command order [rad]."""
-        return tuple(sum(c.get(name, 0.0) for c in self.contrib.values()) for name in self.command_names)
 
     # ---- wall-time events ----------------------------------------------------------------
     def poll(self, now: float, connected: bool) -> list[Decision]:
@@ -257,10 +244,10 @@ class PlantProtocol:
                 out += self._finish(now, complete=False)
             return out
         if self.run.lockstep and now > self.deadline:
-            if self.awaiting_ack is not None:
+            if self.console.awaiting_ack is not None:
                 out.append(Log(Level.WARN, f"no acknowledgement of the course setpoint within {self.run.answer_timeout:g} s at "
                                            f"t={self.t:.2f} s; going on"))
-                self.awaiting_ack = None
+                self.console.awaiting_ack = None
                 out += self._publish(now)
             elif self.pending:
                 for role in sorted(self.pending):
@@ -297,7 +284,7 @@ class PlantProtocol:
                     return out + self._finish(now)
                 out.append(self._integrate())
             self._published = True
-            for event in self._due_events():
+            for event in self.console.due(self.t_ns):
                 out += self._order(event.course)
             out += self._publish(now)
         return out
@@ -306,27 +293,13 @@ class PlantProtocol:
     def command(self, now: float, role: str, stamp_ns: int, contribution: dict[str, float]) -> list[Decision]:
         """A well-formed command from ``role`` (names and values already validated against the contract)."""
         out: list[Decision] = []
-        if role not in self.run.controllers:
-            return self.reject(role, "role", f"no {role} in this run: its commands are not taken")
-        foreign = sorted(set(contribution) - self.owned.get(role, frozenset()))
-        if foreign:
-            return self.reject(role, "not_owned", f"{role} may not command {foreign} (it commands {sorted(self.owned.get(role, ()))})")
-        offset = (stamp_ns - self.t_ns) / NS
-        if offset > self.run.max_lead:
-            return self.reject(role, "future", f"stamp {stamp_ns / NS:.3f} s is {offset:.3f} s ahead of sim time {self.t:.3f} s "
-                                               f"(limit {self.run.max_lead:g} s)")
-        if not self.run.lockstep and -offset > self.run.max_age:
-            return self.reject(role, "old", f"stamp {stamp_ns / NS:.3f} s is {-offset:.3f} s behind sim time {self.t:.3f} s "
-                                            f"(limit {self.run.max_age:g} s)")
-        if stamp_ns < self._last_stamp[role]:
-            return self.reject(role, "replay", f"stamp {stamp_ns / NS:.3f} s is before that of the last command taken from {role}, "
-                                               f"{self._last_stamp[role] / NS:.3f} s (a past command sent again)")
+        refusal = self.arbiter.refusal(role, stamp_ns, contribution, self.t_ns)
+        if refusal is not None:
+            return self.reject(role, refusal.reason, refusal.text)
         current = stamp_ns == self.t_ns
         if self.run.lockstep and self.started and not current and role not in self.lost:
             return out  # an answer to another step (late or early): not this step's command
-        self.contrib[role] = contribution
-        self.last_command_ns[role] = self.t_ns
-        self._last_stamp[role] = stamp_ns
+        self.arbiter.take(role, stamp_ns, contribution, self.t_ns)
         self.missed[role] = 0
         self.panel.clear(f"{AlarmName.COMMAND_TIMEOUT}/{role}", f"{role} commanding again")
         if role in self.lost and (current or not self.run.lockstep):
@@ -366,32 +339,23 @@ class PlantProtocol:
         In lockstep, the announcement stamped with the stamp of the officer's order that the plant
         awaits is that order's acknowledgement: the state of its step goes out.
         """
-        if self.awaiting_ack is not None and stamp_ns == self.awaiting_ack:
-            self.awaiting_ack = None
+        if self.console.acknowledged(stamp_ns):
             return self._publish(now) + self._run_on(now)
         return []
 
     # ---- the lockstep cycle --------------------------------------------------------------
-    def _due_events(self) -> list[SetpointEvent]:
-        due = []
-        while self.next_event < len(self.run.setpoints) and int(round(self.run.setpoints[self.next_event].time * NS)) <= self.t_ns:
-            due.append(self.run.setpoints[self.next_event])
-            self.next_event += 1
-        return due
-
     def _order(self, course: float) -> list[Decision]:
         """An order (the officer's or a user's): the course in force from now, on the console's latched topic."""
-        self.course = course % (2 * math.pi)
         self.stats.orders += 1
-        return [SendOrder(self.course, self.t_ns)]
+        return [SendOrder(self.console.order(course), self.t_ns)]
 
     def _begin_step(self, now: float) -> list[Decision]:
         out: list[Decision] = []
-        due = self._due_events()
+        due = self.console.due(self.t_ns)
         for event in due:
             out += self._order(event.course)
         if due and self.run.lockstep and T.AUTOPILOT in self.run.controllers and T.AUTOPILOT not in self.lost:
-            self.awaiting_ack = self.t_ns  # the autopilot acknowledges every order, stamped with the order's stamp
+            self.console.awaiting_ack = self.t_ns  # the autopilot acknowledges every order, stamped with the order's stamp
             self.deadline = now + self.run.answer_timeout
             return out
         return out + self._publish(now)
@@ -406,7 +370,7 @@ class PlantProtocol:
 
     def _ready(self) -> bool:
         """Lockstep: nothing to wait for before the next period."""
-        return self.started and not self.done and not self.pending and self.awaiting_ack is None
+        return self.started and not self.done and not self.pending and self.console.awaiting_ack is None
 
     def _run_on(self, now: float) -> list[Decision]:
         """Advance while nobody is waited for (a run without controllers, or all of them lost)."""
@@ -421,7 +385,7 @@ class PlantProtocol:
         return [self._integrate()] + self._begin_step(now)
 
     def _integrate(self) -> Integrate:
-        decision = Integrate(self.t_ns, self.command_vector())
+        decision = Integrate(self.t_ns, self.arbiter.vector())
         self.k += 1
         self.stats.steps += 1
         return decision
@@ -435,11 +399,9 @@ class PlantProtocol:
 
     def _watch(self) -> None:
         """On every state: the contributions' watchdog, the rejection alarm's clearing."""
-        for role, last in self.last_command_ns.items():
-            if self.contrib[role] and self.t_ns - last > self._hold_ns:
-                self.contrib[role] = {}
-                self.panel.raise_(f"{AlarmName.COMMAND_TIMEOUT}/{role}", f"no command from {role} for {self.run.command_hold:g} s: "
-                                  "its actuators to neutral", Level.ERROR, controller=role)
+        for role in self.arbiter.expire(self.t_ns):
+            self.panel.raise_(f"{AlarmName.COMMAND_TIMEOUT}/{role}", f"no command from {role} for {self.run.command_hold:g} s: "
+                              "its actuators to neutral", Level.ERROR, controller=role)
         if self._last_rejected_ns is not None and self.t_ns - self._last_rejected_ns >= self.run.rejected_clear * NS:
             for alarm in (AlarmName.REJECTED_INPUT, AlarmName.FOREIGN_INPUT):
                 self.panel.clear(alarm, f"no rejected input for {self.run.rejected_clear:g} s ({self.stats.rejected} rejected in all)")
