@@ -18,7 +18,7 @@ from ship_autopilot.closed_loop import simulate, simulate_course_changes
 from ship_autopilot.metrics import step_metrics
 from ship_autopilot.pd import load_gains
 from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference
-from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.yaw_disturbance import YawDisturbance
 from ship_sim.vessel import VesselContext, load_vessel
 
 VESSEL = load_vessel("ore_carrier")

@@ -19,6 +19,7 @@ from ship_sim.cruise.model import ALPHA, DELTA, DELTA_DOT, N_BASE, P, PHI, PSI, 
 from ship_sim.cruise.period_map import FastStep, WaveStages, linear_split
 from ship_sim.vessel import load_cruise_ship
 from ship_sim.cruise.params import WavesConfig
+from ship_sim.yaw_disturbance import YawDisturbance
 
 DEG = math.pi / 180.0
 
@@ -84,7 +85,7 @@ def test_ore_carrier_hull_period_map_is_linear_rk4(ore_carrier):
 
 def test_ore_carrier_joint_state_is_the_derivative(ore_carrier):
     p = ore_carrier.params
-    vessel = dataclasses.replace(ore_carrier, disturbance=oc.YawDisturbance(std=0.01 * DEG).realise(3))
+    vessel = dataclasses.replace(ore_carrier, disturbance=YawDisturbance(std=0.01 * DEG).realise(3))
     x = _random_ore_states(p, np.random.default_rng(2), 1)[0]
     pos, vel = vessel.joint_state(12.3, x)
     xdot = oc.derivatives(12.3, x, (None, vessel.r_d(12.3)), p)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ship_sim import ore_carrier as oc
+from ship_sim.yaw_disturbance import YawDisturbance
 
 
 def _no_gear(params: oc.OreCarrierParams, **changes) -> oc.OreCarrierParams:
@@ -113,7 +114,7 @@ def test_vectorised_step_equals_one_by_one(ore_carrier):
 
 
 def test_disturbance_is_seeded_and_has_the_requested_std():
-    dist = oc.YawDisturbance(std=math.radians(0.05), correlation_time=20.0, components=400)
+    dist = YawDisturbance(std=math.radians(0.05), correlation_time=20.0, components=400)
     a, b, c = dist.realise(1), dist.realise(1), dist.realise(2)
     t = np.linspace(0, 2000, 7)
     assert np.array_equal(a(t), b(t)) and not np.array_equal(a(t), c(t))

@@ -304,7 +304,7 @@ def test_each_sea_parameter_puts_exactly_that_sea_in_for_the_next_step(ros_conte
     from ship_sim.cruise.params import WavesConfig
     from ship_sim.lockstep import PlantRun
     from ship_sim.node import PlantNode
-    from ship_sim.ore_carrier import YawDisturbance
+    from ship_sim.yaw_disturbance import YawDisturbance
     from ship_sim.vessel import VesselContext, load_vessel, vessel_info
 
     info = vessel_info(vessel)

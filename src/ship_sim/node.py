@@ -293,7 +293,7 @@ INFO_PARAMS = ("vessel", "mode", "rtf", "graph_id")
 def sea_params(info: VesselInfo) -> tuple:
     """The plant's run-time parameters: the seed, and the sea or yaw disturbance its model has."""
     from ship_sim.cruise.params import WavesConfig
-    from ship_sim.ore_carrier import YawDisturbance
+    from ship_sim.yaw_disturbance import YawDisturbance
     from ship_sim.vessel import MODELS
 
     out = [params.Param("seed", "seed of the sea's (or the yaw disturbance's) random phases", kind=int, within=_Seed),
@@ -338,7 +338,7 @@ def context_from(mapping: dict) -> PlantSea:
     """The sea of the plant's run-time mapping (a kind ``none``, a std of 0: none)."""
     from ship_base.config import load
     from ship_sim.cruise.params import WavesConfig
-    from ship_sim.ore_carrier import YawDisturbance
+    from ship_sim.yaw_disturbance import YawDisturbance
 
     waves = mapping.get("waves")
     yaw = mapping.get("yaw_disturbance")

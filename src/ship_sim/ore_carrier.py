@@ -13,7 +13,8 @@ backlash element, i.e. what the servo follows [rad]. Positive rudder turns the s
 (``K > 0``), the sign convention of eqs. 2 and 4.
 
 All functions broadcast over leading axes, so ``x`` of shape ``(population, 5)`` simulates a
-whole GA population in one call.
+whole GA population in one call. The yaw-rate disturbance r_d of eq. 3 is a scenario's input, set
+in :mod:`ship_sim.yaw_disturbance` and given to :class:`OreCarrier` realised.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ship_base.config import ConfigError, setting
 
 from ship_base.units import DEG
 from ship_sim.integrate import rk4_substeps
-from ship_sim.signals import HarmonicSum, gauss_markov_spectrum, random_phase_process
+from ship_sim.signals import HarmonicSum
 
 XI, XI_DOT, PSI, DELTA, DELTA_REF = range(5)
 STATE_NAMES = ("xi", "xi_dot", "psi", "delta", "delta_ref")
@@ -378,34 +379,8 @@ def initial_state(p: OreCarrierParams, heading: float = 0.0, yaw_rate_0: float =
 
 
 @dataclass(frozen=True)
-class YawDisturbance:
-    """Random yaw-rate disturbance r_d of eq. 3: first-order Gauss-Markov, seeded.
-
-    Attributes
-    ----------
-    std : float
-        Standard deviation of r_d [rad/s] (YAML ``std_deg_s``).
-    correlation_time : float
-        Correlation time of the process [s].
-    components : int
-        Number of harmonics approximating it.
-    """
-
-    std: float = setting("std_deg_s", scale=DEG, lo=0.0, hi=5.0, expect="a yaw-rate std in deg/s")
-    correlation_time: float = setting("correlation_time_s", lo=0.0, lo_open=True, expect="a positive time in s", default=20.0)
-    components: int = setting("components", lo=1, hi=100000, default=400)
-
-    def realise(self, seed: int) -> HarmonicSum:
-        """The disturbance signal for ``seed`` as a deterministic function of time."""
-        rng = np.random.default_rng(seed)
-        spec = gauss_markov_spectrum(self.std, self.correlation_time)
-        # 50/tau holds >99% of the variance of this spectrum; the rest is cut off.
-        return random_phase_process(spec, 0.0, 50.0 / self.correlation_time, self.components, rng)
-
-
-@dataclass(frozen=True)
 class OreCarrier:
-    """The ore carrier as a :class:`ship_sim.vessel.Vessel`: parameters plus a realised disturbance."""
+    """The ore carrier as a :class:`ship_sim.vessel.Vessel`: parameters plus a realised disturbance (``YawDisturbance.realise``)."""
 
     params: OreCarrierParams
     disturbance: Optional[HarmonicSum] = None

@@ -21,7 +21,7 @@ from ship_msgs import topics as T
 
 from ship_base.units import DEG
 from ship_sim.cruise.params import WavesConfig
-from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.yaw_disturbance import YawDisturbance
 from ship_sim.position import Current
 from ship_sim.route import Route, TrackError
 from ship_sim.vessel import ControllerName, VesselContext, vessel_info
