@@ -24,7 +24,7 @@ def test_readme_pub_line_uses_the_contract_and_the_command_lines_default_wait():
 def _code_parameters() -> set[tuple[str, str]]:
     from roll_stabilizer.node import PARAMS as STABILIZER
     from ship_autopilot.node import PARAMS as AUTOPILOT
-    from ship_sim.node import sea_params
+    from ship_sim.plant_params import sea_params
     from ship_sim.vessel import vessel_info
 
     plant = {p for v in ("cruise_ship", "ore_carrier") for p in sea_params(vessel_info(v))}

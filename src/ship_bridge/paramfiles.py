@@ -220,7 +220,7 @@ def run_nodes(scenario, mapping: Mapping[str, Any], info) -> dict[str, NodeParam
         The scenario's raw mapping (what the run file holds: the plant's sea is read from it).
     info : ship_sim.vessel.VesselInfo
     """
-    from ship_sim import node as plant
+    from ship_sim import plant_params as plant
 
     out = {T.PLANT: NodeParameters(T.PLANT, plant.sea_params(info), plant.sea_mapping(info, dict(mapping)), plant.context_from,
                                    plant.INFO_PARAMS)}

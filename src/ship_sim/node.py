@@ -13,18 +13,18 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
 
 from ship_base.alarms import AlarmName, Level, Throttle
-from ship_base.config import ConfigError, setting
+from ship_base.config import ConfigError
 from ship_base.units import KNOT, NS
 from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_sim.lockstep import Finished, Integrate, Log, PlantProtocol, PlantRun, PublishState, SendOrder, StartLive
+from ship_sim.plant_params import PlantSea, context_from, sea_mapping, sea_params
 from ship_sim.position import NO_CURRENT, Current, position_rate, step_position
 from ship_sim.scenario import RunSpec, load_run
 from ship_sim.vessel import Vessel, VesselContext, VesselInfo, load_vessel, vessel_info
@@ -52,7 +52,7 @@ class PlantNode:
         Nodes that must read ``/ship/state`` before the run starts (the controllers, the recorder).
     sea : dict, optional
         The scenario's ``seed``, its ``waves`` / ``yaw_disturbance`` and ``current`` (raw YAML): they
-        become ROS parameters (:func:`sea_params`); a change puts the new sea in at the next step.
+        become ROS parameters (:func:`ship_sim.plant_params.sea_params`); a change puts the new sea in at the next step.
         None: no parameters (tests).
     start : tuple of float
         (north, east) at t = 0 [m].
@@ -262,7 +262,7 @@ class PlantNode:
             return
         self._do(self.protocol.announced(time.monotonic(), joints["course"][0], ns))
 
-    def _resea(self, sea: "PlantSea") -> None:
+    def _resea(self, sea: PlantSea) -> None:
         """A new sea, disturbance or current, in force from the next step.
 
         Realised here, in the parameter callback (some 2 ms for an irregular sea of 400 components,
@@ -284,75 +284,6 @@ class PlantNode:
         """Run statistics for bringup's summary (and the CPU the plant spent per step)."""
         return {"vessel": self.vessel.name, **self.protocol.summary(time.monotonic()), "seas": self.seas, "parameters": self.params.values() if self.params else None,
                 "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
-
-
-#: What the plant only reports (read-only, declared by :meth:`PlantNode.__init__`; a parameters file's are ignored).
-INFO_PARAMS = ("vessel", "mode", "rtf", "graph_id")
-
-
-def sea_params(info: VesselInfo) -> tuple:
-    """The plant's run-time parameters: the seed, and the sea or yaw disturbance its model has."""
-    from ship_sim.cruise.params import WavesConfig
-    from ship_sim.yaw_disturbance import YawDisturbance
-    from ship_sim.vessel import MODELS
-
-    out = [params.Param("seed", "seed of the sea's (or the yaw disturbance's) random phases", kind=int, within=_Seed),
-           params.Param("current.speed_kn", "speed of the uniform ocean current [kn]; 0: none", within=Current),
-           params.Param("current.direction_deg", "direction the current sets towards [deg, compass: 90 sets east]", within=Current)]
-    if "waves" not in MODELS[info.model].unsupported:
-        out += [params.Param("waves.kind", "none, regular or irregular (ITTC spectrum)", kind=str),
-                params.Param("waves.significant_height_m", "significant wave height Hs of the irregular sea [m]", within=WavesConfig),
-                params.Param("waves.modal_period_s", "modal period T0 of the ITTC spectrum [s]", within=WavesConfig),
-                params.Param("waves.direction_deg", "wave direction relative to the bow [deg], 90: beam sea from port", within=WavesConfig),
-                params.Param("waves.amplitude_m", "amplitude of the regular wave [m]", within=WavesConfig),
-                params.Param("waves.frequency_rad_s", "frequency of the regular wave [rad/s]", within=WavesConfig)]
-    if "yaw_disturbance" not in MODELS[info.model].unsupported:
-        out += [params.Param("yaw_disturbance.std_deg_s", "standard deviation of the yaw-rate disturbance r_d (eq. 3) [deg/s]; 0: none",
-                             within=YawDisturbance),
-                params.Param("yaw_disturbance.correlation_time_s", "correlation time of r_d [s]", within=YawDisturbance)]
-    return tuple(out)
-
-
-def sea_mapping(info: VesselInfo, scenario: dict) -> dict:
-    """The plant's run-time mapping from the scenario's raw YAML (absent sections as their defaults: calm, no disturbance)."""
-    from ship_sim.vessel import MODELS
-
-    mapping: dict = {"seed": int(scenario.get("seed", 0)), "current": {"speed_kn": 0.0, "direction_deg": 0.0, **(scenario.get("current") or {})}}
-    if "waves" not in MODELS[info.model].unsupported:
-        mapping["waves"] = {"kind": "none", "significant_height_m": 3.25, "modal_period_s": 9.7, "direction_deg": 90.0,
-                            "amplitude_m": 1.0, "frequency_rad_s": 0.3, **(scenario.get("waves") or {})}
-    if "yaw_disturbance" not in MODELS[info.model].unsupported:
-        mapping["yaw_disturbance"] = {"std_deg_s": 0.0, "correlation_time_s": 20.0, **(scenario.get("yaw_disturbance") or {})}
-    return mapping
-
-
-@dataclass(frozen=True)
-class PlantSea:
-    """What the plant's run-time parameters set: the vessel's sea or disturbance, and the current."""
-
-    context: VesselContext
-    current: Current
-
-
-def context_from(mapping: dict) -> PlantSea:
-    """The sea of the plant's run-time mapping (a kind ``none``, a std of 0: none)."""
-    from ship_base.config import load
-    from ship_sim.cruise.params import WavesConfig
-    from ship_sim.yaw_disturbance import YawDisturbance
-
-    waves = mapping.get("waves")
-    yaw = mapping.get("yaw_disturbance")
-    context = VesselContext(
-        seed=load(_Seed, {"seed": mapping.get("seed", 0)}, "plant").seed,
-        waves=None if not waves or waves.get("kind") == "none" else load(WavesConfig, waves, "waves"),
-        yaw_disturbance=None if not yaw or not yaw.get("std_deg_s") else load(YawDisturbance, yaw, "yaw_disturbance"),
-    )
-    return PlantSea(context, load(Current, mapping.get("current") or {}, "current"))
-
-
-@dataclass(frozen=True)
-class _Seed:
-    seed: int = setting("seed", lo=0, hi=2**63 - 1, expect="a non-negative integer seed")
 
 
 def plant_run(spec: RunSpec) -> PlantRun:
