@@ -138,6 +138,7 @@ def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_cont
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
+    from ship_sim.plant import PlantModel, initial, observe
     from ship_sim.position import Current, position_rate, step_position
 
     duration = 60.0
@@ -168,6 +169,9 @@ def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_cont
     for k in range(len(ref.t) - 1):
         ne.append(step_position(ne[-1], (ref.heading[k], 0.0), (ref.heading[k + 1], 0.0), 7.0, 0.1, current))
     assert list(states[0].name[-2:]) == ["north", "east"]
+    model = PlantModel(ore_carrier, 7.0, current)
+    first = observe(model, initial(model, 0.0, (100.0, -50.0)))  # the node publishes the plant's observation, to the bit
+    assert (list(states[0].position), list(states[0].velocity)) == (first.position + [100.0, -50.0], first.velocity + [first.north_dot, first.east_dot])
     np.testing.assert_allclose([m.position[-2:] for m in states], ne, rtol=0, atol=1e-6)
     np.testing.assert_allclose([m.velocity[-2:] for m in states], np.array(position_rate(ref.heading, 7.0, 0.0, current)).T, rtol=0, atol=1e-9)
     np.testing.assert_allclose([(m.pose.pose.position.x, m.pose.pose.position.y) for m in odometry], ne, rtol=0, atol=1e-6)

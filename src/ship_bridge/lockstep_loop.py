@@ -1,27 +1,25 @@
-"""The graph's lockstep loop in one process, ROS-free: the plant's vessel and position, the controllers' cores.
+"""The graph's lockstep loop in one process, ROS-free: the plant's transition, the controllers' cores.
 
-What a lockstep graph does each control period, in its order, with the objects its nodes run:
-the officer's order of the step goes to the autopilot (through the message's degrees), the
-state of step k goes out (heading compass-wrapped as the plant publishes it, position and
-velocity over ground by the plant's kinematics, :func:`ship_sim.position.step_position`), every
-controller answers it, their contributions to one actuator add up
-(:meth:`ship_sim.lockstep.PlantProtocol.command_vector`), and the vessel integrates one period.
-The campaign's fast engine (:mod:`ship_bridge.campaign.engines`) and the track reproduction
-(:mod:`ship_bridge.reproduce.track`) run on it; both give the graph's logs to the last bit.
+What a lockstep graph does each control period, in its order, with the functions and objects its
+nodes run: the officer's order of the step goes to the autopilot (compass-wrapped, as the console
+orders it), the state of step k goes out (:func:`ship_sim.plant.observe`), every controller
+answers it, their contributions to one actuator add up (:func:`ship_sim.arbitration.command_vector`),
+and the plant steps one period (:func:`ship_sim.plant.transition`). The campaign's fast engine
+(:mod:`ship_bridge.campaign.engines`) and the track reproduction (:mod:`ship_bridge.reproduce.track`)
+run on it; both give the graph's logs to the last bit.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Iterator, Optional
 
-import numpy as np
-
 from ship_autopilot.core import AutopilotCore, Nav, Reply
-from ship_base.units import NS
+from ship_base.units import wrap_to_2pi
 from ship_msgs import topics as T
-from ship_sim.position import NO_CURRENT, position_rate, step_position
+from ship_sim.arbitration import command_vector
+from ship_sim.plant import PlantModel, initial, observe, transition
+from ship_sim.position import NO_CURRENT
 
 
 @dataclass(frozen=True)
@@ -66,38 +64,23 @@ def lockstep(scenario, vessel, info, autopilot: AutopilotCore, stabilizer: Any =
     stabilizer : roll_stabilizer core, optional
         ``stabilizer.state(t_ns, joints)`` gives its actuators' contributions; None: none.
     """
-    names = list(vessel.joint_names)
-    i_yaw = names.index("yaw")
-    i_sway = names.index("sway") if "sway" in names else None  # the Nomoto model has no sway
+    names = vessel.joint_names
     steer, stab = info.actuators_of(T.AUTOPILOT), info.actuators_of(T.STABILIZER)
     dt = vessel.sample_period
-    period_ns = int(round(dt * NS))
     n = int(round((scenario.duration if t_end is None else t_end) / dt))
     orders = {int(round(e.time / dt)): e.course for e in scenario.setpoints}
-    current = scenario.current or NO_CURRENT
-    x = vessel.initial_state(scenario.initial_heading)
-    u = (0.0,) * len(vessel.command_names)
-    north_east = np.array(scenario.start_position, dtype=float)
-    previous = None  # (psi, v) of the state before
+    model = PlantModel(vessel, info.speed, scenario.current or NO_CURRENT)
+    state = initial(model, scenario.initial_heading, scenario.start_position)
     for k in range(n + 1):
-        t_ns = k * period_ns
+        t_ns = state.t_ns
         if k in orders:
-            autopilot.set_course(orders[k] % (2.0 * math.pi), t_ns)  # the console's order, in radians as it publishes it
-        position, velocity = vessel.joint_state(t_ns / NS, x, u)
-        position, velocity = position.tolist(), velocity.tolist()
-        psi, sway = position[i_yaw], 0.0 if i_sway is None else velocity[i_sway]
-        if previous is not None:
-            north_east = step_position(north_east, previous, (psi, sway), info.speed, dt, current)
-        previous = (psi, sway)
-        north_dot, east_dot = position_rate(psi, info.speed, sway, current)
-        position[i_yaw] %= 2 * math.pi  # published compass-wrapped, as the plant does
-        north, east = float(north_east[0]), float(north_east[1])
-        reply = autopilot.state(t_ns, position[i_yaw], velocity[i_yaw], Nav(north, east, float(north_dot), float(east_dot)))
-        yield LoopState(t_ns, position, velocity, north, east, float(north_dot), float(east_dot), reply)
+            autopilot.set_course(wrap_to_2pi(orders[k]), t_ns)  # the console's order, in radians as it publishes it
+        obs = observe(model, state)
+        reply = autopilot.state(t_ns, obs.heading, obs.yaw_rate, Nav(obs.north, obs.east, obs.north_dot, obs.east_dot))
+        yield LoopState(t_ns, obs.position, obs.velocity, obs.north, obs.east, obs.north_dot, obs.east_dot, reply)
         if k == n:
             break
         contrib = [dict(zip(steer, (reply.command,)))]
         if stabilizer is not None:
-            contrib.append(dict(zip(stab, stabilizer.state(t_ns, dict(zip(names, zip(position, velocity)))).tolist())))
-        u = tuple(sum(c.get(name, 0.0) for c in contrib) for name in vessel.command_names)
-        x = vessel.step(t_ns / NS, x, u)
+            contrib.append(dict(zip(stab, stabilizer.state(t_ns, dict(zip(names, zip(obs.position, obs.velocity)))).tolist())))
+        state = transition(model, state, command_vector(contrib, vessel.command_names))

@@ -1,10 +1,12 @@
 """The plant node: integrates the vessel, publishes ``/clock`` and the ship's state, takes commands.
 
 Plumbing only: messages in, :class:`~ship_sim.lockstep.PlantProtocol` (the protocol: lockstep,
-live stepping, contributions, watchdogs, the console), ``vessel.step``, messages out. Every
-message is bounded and validated before the protocol sees it (:mod:`ship_msgs.convert`); a
-command or an announcement without the run's tag (:mod:`ship_msgs.auth`) is not the graph's own:
-refused and alarmed (``foreign_input``). The plant's states and the console's orders carry the tag.
+live stepping, contributions, watchdogs, the console), the plant's transition
+(:mod:`ship_sim.plant`), messages out. Every message is bounded and validated before the
+protocol sees it (:mod:`ship_msgs.convert`); a command or an announcement without the run's tag
+(:mod:`ship_msgs.auth`) is not the graph's own: refused and alarmed (``foreign_input``). The
+plant's states and the console's orders carry the tag. Its run-time parameters (the sea, the
+current) are :mod:`ship_sim.plant_params`.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -24,8 +27,9 @@ from ship_msgs import params, rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_sim.lockstep import Finished, Integrate, Log, PlantProtocol, PlantRun, PublishState, SendOrder, StartLive
+from ship_sim.plant import PlantModel, initial, observe, transition
 from ship_sim.plant_params import PlantSea, context_from, sea_mapping, sea_params
-from ship_sim.position import NO_CURRENT, Current, position_rate, step_position
+from ship_sim.position import NO_CURRENT, Current
 from ship_sim.scenario import RunSpec, load_run
 from ship_sim.vessel import Vessel, VesselContext, VesselInfo, load_vessel, vessel_info
 
@@ -64,14 +68,11 @@ class PlantNode:
 
     def __init__(self, vessel: Vessel, run: PlantRun, info: VesselInfo, graph_id: str, key: LinkKey, readers: Sequence[str] = (),
                  sea: Optional[dict] = None, context=None, start: tuple[float, float] = (0.0, 0.0), current: Current = NO_CURRENT):
-        import numpy as np
-
         from rclpy.node import Node
 
         from ship_msgs import convert
 
         self.conv = convert
-        self.vessel = vessel
         self.node = Node(T.PLANT, context=context)
         self.log = self.node.get_logger()
         self.frame = T.graph_frame(graph_id)
@@ -80,23 +81,16 @@ class PlantNode:
         self.readers = set(readers) | set(run.controllers)
         owned = {role: info.actuators_of(role) for role in T.CONTROLLERS}
         self.protocol = PlantProtocol(run, vessel.sample_period, vessel.command_names, owned, time.monotonic())
-        self.x = vessel.initial_state(run.initial_heading)
-        self.u = (0.0,) * len(vessel.command_names)  # the commands in force (actuator rates in the state)
-        # position: kinematics after each period, outside the vessel's dynamics (ship_sim.position)
-        self.surge = info.speed
-        self.current = current
+        self.model = PlantModel(vessel, info.speed, current)  # the model in force; a new sea or current replaces it at a step
+        self.state = initial(self.model, run.initial_heading, start)
         self._new_current: Optional[Current] = None
-        self.north_east = np.array(start, dtype=float)
         self.done = False
         self._throttle = Throttle()
         self._bounds = {n: COMMAND_ABSURD for n in vessel.command_names}
         names = vessel.joint_names
         self.joint_names = names + T.POSITION_JOINTS
-        self.i_yaw = names.index("yaw")
         self.i_steer = names.index(vessel.steering_joint)
         self.i_roll = names.index("roll") if "roll" in names else None  # roll only where the vessel models it
-        self.i_sway = names.index("sway") if "sway" in names else None  # the Nomoto model has no sway
-        self._joints: Optional[tuple] = None  # (t_ns, position, velocity) of the present state: computed once per state
         pub = lambda topic: rosenv.publisher(self.node, topic)  # noqa: E731
         self.pub_state = pub(T.STATE)
         self.pub_clock = pub(T.CLOCK)
@@ -134,21 +128,21 @@ class PlantNode:
         self._live_timer = None
         self.cpu = rosenv.CpuMeter()
 
+    @property
+    def vessel(self) -> Vessel:
+        """The vessel model in service (in the sea of the present step)."""
+        return self.model.vessel
+
     # ---- carrying out the protocol's decisions --------------------------------------------
     def _do(self, decisions) -> None:
         for d in decisions:
             if isinstance(d, Integrate):
                 if self._new_vessel is not None:  # the sea a parameter asked for, from this step on
-                    self.vessel, self._new_vessel = self._new_vessel, None
+                    self.model, self._new_vessel = replace(self.model, vessel=self._new_vessel), None
                     self.seas += 1
                 if self._new_current is not None:
-                    self.current, self._new_current = self._new_current, None
-                start = self._heading_sway(d.t_ns)  # the state being left (as published)
-                self.x = self.vessel.step(d.t_ns / NS, self.x, d.u)
-                self.u = d.u
-                self._joints = None
-                end = self._heading_sway(d.t_ns + self.protocol.dt_ns)
-                self.north_east = step_position(self.north_east, start, end, self.surge, self.vessel.sample_period, self.current)
+                    self.model, self._new_current = replace(self.model, current=self._new_current), None
+                self.state = transition(self.model, self.state, d.u)
             elif isinstance(d, PublishState):
                 self._publish_state(d.t_ns)
             elif isinstance(d, SendOrder):
@@ -172,49 +166,27 @@ class PlantNode:
         else:
             self.log.error(text)
 
-    def _joints_at(self, t_ns: int) -> tuple:
-        """The vessel's joint positions and velocities [SI] of the present state at sim time ``t_ns``.
-
-        Computed once per state: the position kinematics (at the period's end) and the state's
-        publication (its start, the next period) both need them.
-        """
-        if self._joints is None or self._joints[0] != t_ns:
-            position, velocity = self.vessel.joint_state(t_ns / NS, self.x, self.u)
-            self._joints = (t_ns, position, velocity)
-        return self._joints[1], self._joints[2]
-
-    def _heading_sway(self, t_ns: int) -> tuple[float, float]:
-        """(psi [rad], v [m/s]) of the present state: what the position kinematics need."""
-        position, velocity = self._joints_at(t_ns)
-        return float(position[self.i_yaw]), 0.0 if self.i_sway is None else float(velocity[self.i_sway])
-
     def _publish_state(self, t_ns: int) -> None:
         self.cpu.tick()
-        position, velocity = self._joints_at(t_ns)
-        position = position.tolist()
-        velocity = velocity.tolist()
-        psi, sway = position[self.i_yaw], 0.0 if self.i_sway is None else velocity[self.i_sway]
-        north_dot, east_dot = position_rate(psi, self.surge, sway, self.current)
-        position[self.i_yaw] %= 2 * math.pi  # published heading is compass-wrapped; the model keeps it unwrapped
-        north, east = float(self.north_east[0]), float(self.north_east[1])
-        position += (north, east)
-        velocity += (north_dot, east_dot)
+        obs = observe(self.model, self.state)  # once per state: the plant publishes each state once
+        position, velocity = obs.position, obs.velocity
         # the state first: the controllers start on it while the plant publishes the rest (log times are stamps)
-        self.pub_state.publish(self.conv.signed_joint_state(self.key, T.STATE.name, t_ns, self.frame, self.joint_names, position, velocity))
+        self.pub_state.publish(self.conv.signed_joint_state(self.key, T.STATE.name, t_ns, self.frame, self.joint_names,
+                                                            position + [obs.north, obs.east], velocity + [obs.north_dot, obs.east_dot]))
         roll, roll_rate = (0.0, 0.0) if self.i_roll is None else (position[self.i_roll], velocity[self.i_roll])
-        self.pub_odom.publish(self.conv.odometry_bytes(t_ns, self.world, self.frame, north, east, position[self.i_yaw], roll,
-                                                       self.surge, sway, roll_rate, velocity[self.i_yaw]))
+        self.pub_odom.publish(self.conv.odometry_bytes(t_ns, self.world, self.frame, obs.north, obs.east, obs.heading, roll,
+                                                       self.model.surge, obs.sway, roll_rate, obs.yaw_rate))
         if self.pub_clock.get_subscription_count():  # for outside sim-time tools only: the recorder logs /clock from the state
             self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))
         if self.pub_wave is not None:
             self.pub_wave.publish(self.conv.cdr.encode_float64(self.vessel.wave_elevation(t_ns / NS)))
         if t_ns % HUMAN_PERIOD_NS == 0:  # the human edge at 1 Hz of sim time: a repeater display, not a data channel
-            self.pub_heading.publish(self.conv.degrees_bytes(position[self.i_yaw], wrap=True))
+            self.pub_heading.publish(self.conv.degrees_bytes(obs.heading, wrap=True))
             self.pub_rudder.publish(self.conv.degrees_bytes(position[self.i_steer]))
             if self.pub_roll is not None:
                 self.pub_roll.publish(self.conv.degrees_bytes(position[self.i_roll]))
-            self.pub_cog.publish(self.conv.degrees_bytes(math.atan2(east_dot, north_dot), wrap=True))
-            self.pub_sog.publish(self.conv.cdr.encode_float64(math.hypot(north_dot, east_dot) / KNOT))
+            self.pub_cog.publish(self.conv.degrees_bytes(math.atan2(obs.east_dot, obs.north_dot), wrap=True))
+            self.pub_sog.publish(self.conv.cdr.encode_float64(math.hypot(obs.north_dot, obs.east_dot) / KNOT))
 
     # ---- events --------------------------------------------------------------------------
     def _connected(self) -> bool:
@@ -309,8 +281,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         spec = load_run(args.run)
         info = vessel_info(spec.scenario.vessel, spec.scenario.speed_kn)
         vessel = load_vessel(info, spec.scenario.vessel_context())
-        from dataclasses import replace
-
         run = replace(plant_run(spec), answer_timeout=args.answer_timeout)
     except ConfigError as exc:
         print(f"plant: {exc}", file=sys.stderr)
