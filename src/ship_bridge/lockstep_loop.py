@@ -18,34 +18,20 @@ from ship_autopilot.core import AutopilotCore, Nav, Reply
 from ship_base.units import wrap_to_2pi
 from ship_msgs import topics as T
 from ship_sim.arbitration import command_vector
-from ship_sim.plant import PlantModel, initial, observe, transition
+from ship_sim.plant import Observation, PlantModel, initial, observe, transition
 from ship_sim.position import NO_CURRENT
 
 
 @dataclass(frozen=True)
-class LoopState:
-    """One state of the loop and the autopilot's answer to it.
+class LoopState(Observation):
+    """One state of the loop as ``/ship/state`` carries it (:class:`ship_sim.plant.Observation`) and the autopilot's answer.
 
     Attributes
     ----------
-    t_ns : int
-        Sim time [ns], the state's stamp.
-    position, velocity : list of float
-        The vessel's joints (its ``joint_names``) as ``/ship/state`` carries them [SI]; heading
-        compass-wrapped.
-    north, east, north_dot, east_dot : float
-        Position [m] and velocity over ground [m/s] in odom_ned.
     reply : Reply
         The autopilot core's answer.
     """
 
-    t_ns: int
-    position: list
-    velocity: list
-    north: float
-    east: float
-    north_dot: float
-    east_dot: float
     reply: Reply
 
 
@@ -77,7 +63,7 @@ def lockstep(scenario, vessel, info, autopilot: AutopilotCore, stabilizer: Any =
             autopilot.set_course(wrap_to_2pi(orders[k]), t_ns)  # the console's order, in radians as it publishes it
         obs = observe(model, state)
         reply = autopilot.state(t_ns, obs.heading, obs.yaw_rate, Nav(obs.north, obs.east, obs.north_dot, obs.east_dot))
-        yield LoopState(t_ns, obs.position, obs.velocity, obs.north, obs.east, obs.north_dot, obs.east_dot, reply)
+        yield LoopState(**vars(obs), reply=reply)
         if k == n:
             break
         contrib = [dict(zip(steer, (reply.command,)))]

@@ -96,6 +96,8 @@ class Observation:
 
     Attributes
     ----------
+    t_ns : int
+        Sim time [ns], the state's stamp.
     position, velocity : list of float
         The vessel's joints (its ``joint_names``) [SI], heading compass-wrapped [rad, 0..2 pi).
     north, east : float
@@ -108,6 +110,7 @@ class Observation:
         Sway velocity through the water [m/s], positive to starboard (0 where the model has none).
     """
 
+    t_ns: int
     position: list
     velocity: list
     north: float
@@ -161,5 +164,5 @@ def observe(model: PlantModel, state: PlantState) -> Observation:
     psi, sway = position[i_yaw], 0.0 if i_sway is None else velocity[i_sway]
     north_dot, east_dot = position_rate(psi, model.surge, sway, model.current)
     position[i_yaw] = wrap_to_2pi(psi)
-    return Observation(position, velocity, float(state.north_east[0]), float(state.north_east[1]), float(north_dot), float(east_dot),
+    return Observation(state.t_ns, position, velocity, float(state.north_east[0]), float(state.north_east[1]), float(north_dot), float(east_dot),
                        position[i_yaw], velocity[i_yaw], sway)
