@@ -18,23 +18,24 @@ each end's heading and sway from the vessel's joints there. The joints
 computed once per state, when the state is made, and serve both the next period's kinematics and
 the observation.
 
-A model in force is the one of the period that made the state: the node puts a new sea or current
-in at an Integrate (the next step), so a state is always observed with the model that made it.
+A state is observed with the model that made it (its velocity over ground is in that model's
+current): the node puts a new sea or current in at an Integrate, from the next step on.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Optional
+from typing import Optional
 
 import numpy as np
 
 from ship_base.units import NS, wrap_to_2pi
 from ship_sim.position import NO_CURRENT, Current, position_rate, step_position
+from ship_sim.vessel import Vessel
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlantModel:
     """What the transition runs on: the parameters of the functional environment.
 
@@ -48,7 +49,7 @@ class PlantModel:
         The ocean current in force.
     """
 
-    vessel: Any
+    vessel: Vessel
     surge: float
     current: Current = NO_CURRENT
 
