@@ -1,10 +1,10 @@
 """The graph's lockstep loop in one process, ROS-free: the plant's transition, the controllers' cores.
 
 What a lockstep graph does each control period, in its order, with the functions and objects its
-nodes run: the officer's order of the step goes to the autopilot (compass-wrapped, as the console
-orders it), the state of step k goes out (:func:`ship_sim.plant.observe`), every controller
-answers it, their contributions to one actuator add up (:func:`ship_sim.arbitration.command_vector`),
-and the plant steps one period (:func:`ship_sim.plant.transition`). The campaign's fast engine
+nodes run: the officer's orders due at the step go to the autopilot (:class:`ship_sim.console.Console`),
+the state of step k goes out (:func:`ship_sim.plant.observe`), every controller answers it, their
+contributions to one actuator add up (:func:`ship_sim.arbitration.command_vector`), and the plant
+steps one period (:func:`ship_sim.plant.transition`). The campaign's fast engine
 (:mod:`ship_bridge.campaign.engines`) and the track reproduction (:mod:`ship_bridge.reproduce.track`)
 run on it; both give the graph's logs to the last bit.
 """
@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from typing import Any, Iterator, Optional
 
 from ship_autopilot.core import AutopilotCore, Nav, Reply
-from ship_base.units import wrap_to_2pi
 from ship_msgs import topics as T
 from ship_sim.arbitration import command_vector
+from ship_sim.console import Console
 from ship_sim.plant import Observation, PlantModel, initial, observe, transition
 from ship_sim.position import NO_CURRENT
 
@@ -54,13 +54,13 @@ def lockstep(scenario, vessel, info, autopilot: AutopilotCore, stabilizer: Any =
     steer, stab = info.actuators_of(T.AUTOPILOT), info.actuators_of(T.STABILIZER)
     dt = vessel.sample_period
     n = int(round((scenario.duration if t_end is None else t_end) / dt))
-    orders = {int(round(e.time / dt)): e.course for e in scenario.setpoints}
+    console = Console(scenario.setpoints)  # the officer's orders fall due at the graph's steps
     model = PlantModel(vessel, info.speed, scenario.current or NO_CURRENT)
     state = initial(model, scenario.initial_heading, scenario.start_position)
     for k in range(n + 1):
         t_ns = state.t_ns
-        if k in orders:
-            autopilot.set_course(wrap_to_2pi(orders[k]), t_ns)  # the console's order, in radians as it publishes it
+        for event in console.due(t_ns):
+            autopilot.set_course(console.order(event.course), t_ns)  # in radians, compass-wrapped, as the console publishes it
         obs = observe(model, state)
         reply = autopilot.state(t_ns, obs.heading, obs.yaw_rate, Nav(obs.north, obs.east, obs.north_dot, obs.east_dot))
         yield LoopState(**vars(obs), reply=reply)
