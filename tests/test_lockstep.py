@@ -259,3 +259,14 @@ def test_the_summary_says_whether_the_run_was_complete():
 def test_nothing_waits_for_the_recorder():
     out = started(protocol(controllers=(), duration=10.0))
     assert isinstance(out[-1], Finished) and states(out)[-1] == 100 * STEP
+
+
+# ---- the console alone (the lockstep loop keeps its schedule with it too) --------------------
+def test_an_order_falls_due_at_the_first_step_at_or_after_its_time_compass_wrapped():
+    from ship_sim.console import Console
+
+    late, early = SetpointEvent(time=0.05, course=7.0), SetpointEvent(time=0.0, course=-0.5)
+    c = Console((early, late))
+    assert c.due(0) == [early] and c.due(0) == []  # each order once
+    assert c.due(STEP) == [late]  # off the control grid: the next step's
+    assert c.order(7.0) == pytest.approx(7.0 - 2 * math.pi) and c.order(-0.5) == pytest.approx(2 * math.pi - 0.5) == c.course
