@@ -234,6 +234,28 @@ def test_the_plant_puts_a_new_sea_in_at_the_next_step(ros_context, cruise_vessel
 
 
 @pytest.mark.ros
+def test_the_plant_puts_a_new_current_in_at_the_next_step(ros_context, ore_carrier):
+    """Set between two steps, the current moves the ship over the next period, and not the period before."""
+    from ship_base.units import KNOT
+    from ship_sim.lockstep import Integrate, PlantRun
+    from ship_sim.node import PlantNode
+    from ship_sim.position import Current, step_position
+    from ship_sim.vessel import vessel_info
+
+    plant = PlantNode(ore_carrier, PlantRun(lockstep=True, duration=10.0, controllers=(T.AUTOPILOT,)), vessel_info("ore_carrier"), GRAPH, KEY,
+                      sea={"seed": 0}, context=ros_context)
+    plant._do([Integrate(0, (0.0,))])
+    before = plant.state.north_east
+    assert _set(plant.node, "current.speed_kn", 2.0) == (True, "") and _set(plant.node, "current.direction_deg", 90.0) == (True, "")
+    assert plant.model.current.speed == 0.0  # not yet: the state out was made without it
+    plant._do([Integrate(100_000_000, (0.0,))])
+    current = Current(speed=2.0 * KNOT, direction=math.radians(90.0))
+    assert plant.model.current == current and plant.seas == 0  # a current alone keeps the vessel and its sea
+    assert tuple(plant.state.north_east) == tuple(step_position(before, (0.0, 0.0), (0.0, 0.0), 7.0, 0.1, current))
+    plant.node.destroy_node()
+
+
+@pytest.mark.ros
 def test_a_dumped_plant_file_gives_the_first_step_its_sea(tmp_path):
     """A ros2 param dump of another run's plant: its sea is this run's from the first step, its identity is not."""
     import rclpy
