@@ -62,8 +62,8 @@ class Arbiter:
     max_lead : float
         Sim seconds a command's stamp may be ahead of sim time.
     max_age : float or None
-        Sim seconds a command may be old; None: no limit (lockstep, where a held-back answer
-        is the step's own).
+        Sim seconds a command may be old; None: no limit (lockstep, where the stepper takes an
+        answer for its own step only).
     command_hold : float
         Sim seconds a contribution is held without a new command before it returns to neutral.
     """
