@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from ship_autopilot.identify import IdentificationRefused, ManoeuvreRecord, identify_nomoto  # noqa: E402
 from ship_autopilot.zigzag import ZigzagSpec, degrees, sail_zigzag  # noqa: E402
 from ship_base.units import DEG  # noqa: E402
-from ship_sim.ore_carrier import YawDisturbance  # noqa: E402
+from ship_sim.yaw_disturbance import YawDisturbance  # noqa: E402
 from ship_sim.vessel import VesselContext, load_vessel, vessel_info  # noqa: E402
 
 

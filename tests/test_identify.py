@@ -11,7 +11,7 @@ from scipy.signal import lsim
 from ship_autopilot.identify import FitLimits, IdentificationRefused, ManoeuvreRecord, Nomoto, identify_nomoto, simulate_nomoto
 from ship_autopilot.zigzag import Zigzag, ZigzagSpec, sail_zigzag, zigzag_figures
 from ship_base.units import DEG
-from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.yaw_disturbance import YawDisturbance
 from ship_sim.vessel import VesselContext, load_vessel, vessel_info
 
 ORE = vessel_info("ore_carrier")
