@@ -8,8 +8,8 @@ these machines; the node reads no ``/clock``. States and orders without the run'
 (:mod:`ship_msgs.auth`) are not the graph's: not answered, alarmed (``foreign_input``). Its
 commands and announcements carry the tag.
 
-Track mode: a route from the scenario (at the graph's start) or on ``/bridge/route`` (``nav_msgs/Path``
-in ``odom_ned``) puts the core on track control; the state's ``north``/``east`` joints are its
+Track mode: a route from the scenario (at the graph's start), on ``/bridge/route`` (``nav_msgs/Path``
+in ``odom_ned``) or from the NMEA gateway on its signed ``/nmea/route`` (a chart plotter's leg) puts the core on track control; the state's ``north``/``east`` joints are its
 position. A restarted autopilot comes up in heading mode on the course in force, as a real one does.
 """
 
@@ -101,6 +101,8 @@ class AutopilotNode:
         self.pub_xte = rosenv.publisher(self.node, T.XTE_M)
         self.route_frames = (T.WORLD_FRAME, T.world_frame(graph_id))
         rosenv.subscribe(self.node, T.ROUTE, self._on_route, qos=T.ROUTE.qos.subscriber())
+        rosenv.subscribe(self.node, T.NMEA_ROUTE, self._on_nmea_route, raw=True, qos=T.NMEA_ROUTE.qos.subscriber(T.INBOUND_DEPTH))
+        self._nmea_route_ns = -1  # stamp of the last route taken from the NMEA gateway (an older one is a replay)
         rosenv.subscribe(self.node, T.COURSE_ORDER, self._on_order, raw=True, qos=T.COURSE_ORDER.qos.subscriber(T.INBOUND_DEPTH))
         self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
         self.params: Optional[params.ParamSet] = None
@@ -148,6 +150,13 @@ class AutopilotNode:
         if self._throttle.ready():
             self.log.warning(f"{text} ({self.core.rejected} rejected so far)")
 
+    def _foreign(self, topic: T.Topic, what: str, exc: Exception) -> None:
+        """A message on ``topic`` without the run's tag: not the graph's own; counted, alarmed, not answered."""
+        self.foreign += 1
+        self.core.foreign_input(topic.name, str(exc), self.foreign)
+        self._warn(f"refused {what}: {exc}")
+        self._send(Reply())
+
     def _on_order(self, data: bytes) -> None:
         """The console's order (signed): the course in force."""
         try:
@@ -156,10 +165,7 @@ class AutopilotNode:
             if not 0.0 <= course < 2 * math.pi:
                 raise self.conv.InvalidMessage(f"course order {course!r} rad is not within 0..2 pi")
         except self.conv.Unauthenticated as exc:
-            self.foreign += 1
-            self.core.foreign_input(T.COURSE_ORDER.name, str(exc), self.foreign)
-            self._warn(f"refused course order: {exc}")
-            self._send(Reply())
+            self._foreign(T.COURSE_ORDER, "course order", exc)
             return
         except self.conv.InvalidMessage as exc:
             self.core.reject("course order", str(exc))
@@ -172,10 +178,32 @@ class AutopilotNode:
         try:
             waypoints = self.conv.read_route(msg, self.route_frames)
         except self.conv.InvalidMessage as exc:
-            self.core.reject("route", str(exc))
-            self._warn(f"rejected route: {exc}; keeping the mode and course in force")
-            self._send(Reply())
+            self._refuse_route(exc)
             return
+        self._take_route(waypoints)
+
+    def _on_nmea_route(self, data: bytes) -> None:
+        """The NMEA gateway's route (signed): the leg a chart plotter steers, taken as a route on ``/bridge/route``."""
+        try:
+            ns, _, joints = self.conv.parse_joint_state(data, key=self.key, topic=T.NMEA_ROUTE.name)
+            waypoints = self.conv.read_route_joints(joints)
+            if ns < self._nmea_route_ns:
+                raise self.conv.InvalidMessage(f"NMEA route stamped {ns / NS:.3f} s, before the last one taken: a replay")
+        except self.conv.Unauthenticated as exc:
+            self._foreign(T.NMEA_ROUTE, "NMEA route", exc)
+            return
+        except self.conv.InvalidMessage as exc:
+            self._refuse_route(exc)
+            return
+        self._nmea_route_ns = ns
+        self._take_route(waypoints)
+
+    def _refuse_route(self, exc: Exception) -> None:
+        self.core.reject("route", str(exc))
+        self._warn(f"rejected route: {exc}; keeping the mode and course in force")
+        self._send(Reply())
+
+    def _take_route(self, waypoints) -> None:
         rejected = self.core.rejected
         self._send(self.core.set_route(waypoints))
         if self.core.rejected > rejected:
@@ -188,10 +216,7 @@ class AutopilotNode:
         try:
             ns, _, joints = self.conv.parse_joint_state(data, required=("yaw",), key=self.key, topic=T.STATE.name)
         except self.conv.Unauthenticated as exc:  # not the plant's: not answered
-            self.foreign += 1
-            self.core.foreign_input(T.STATE.name, str(exc), self.foreign)
-            self._warn(f"refused gyro state: {exc}")
-            self._send(Reply())
+            self._foreign(T.STATE, "gyro state", exc)
             return
         except self.conv.InvalidMessage as exc:  # the plant's, signed, but not a valid gyro state: answered with the held command
             sec, nanosec, _ = self.conv.cdr.header(data)

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ship_base.config import ConfigError
+from ship_bridge.nmea_io import endpoint_arg as nmea_endpoint
 from ship_bridge.summary import _finite_or_none, incompleteness, log_metrics, print_summary, recorder_gaps, rejections
 from ship_msgs import rosenv
 from ship_msgs import topics as T
@@ -480,6 +481,8 @@ def arguments() -> argparse.ArgumentParser:
     parser.add_argument("--foxglove", action="store_true", help="live: serve the graph's topics to Foxglove (WebSocket on 127.0.0.1; "
                         "needs the foxglove extra)")
     parser.add_argument("--foxglove-port", type=int, default=8765, help="port of the Foxglove live view (default 8765; 0: any free one)")
+    parser.add_argument("--nmea", type=nmea_endpoint, action="append", metavar="URL", help="also run the NMEA 0183 gateway: "
+                        "udp://HOST:PORT (sentences to PORT, input on PORT+1) or tcp://HOST:PORT (a server); repeatable (docs/nmea.md)")
     sea = parser.add_argument_group("the sea and the ship (a live run's, or over a scenario's)")
     sea.add_argument("--sea", choices=["calm", *SEA_STATES], help="calm, or an ITTC sea state (Hs and the most probable modal period)")
     sea.add_argument("--hs", type=float, help="significant wave height [m] (irregular sea; default the sea state's)")
@@ -531,7 +534,8 @@ def _run(args: argparse.Namespace, env: dict[str, str], claim: Claim, signals: S
             recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
             ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env, ros_args(p)) for role in scenario.controllers]
             plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env, ros_args(p))
-            children = [plant, *ctrl, recorder]
+            nmea = [start(T.NMEA, T.NODES[T.NMEA], [*node_args(p, T.NMEA), *(f"--endpoint={e}" for e in args.nmea)], env)] if args.nmea else []
+            children = [plant, *ctrl, *nmea, recorder]
         taken = claim.result()
         if taken:
             stop(children, signal.SIGTERM)  # still at the gate (or importing): they published nothing

@@ -224,7 +224,8 @@ def orders_given(log: Path) -> list[float]:
 
 
 def routes_followed(log: Path, scenario, frame: str, settings, speed: float) -> list[RouteFollowed]:
-    """The routes the autopilot followed in a run: the scenario's from t = 0, and those sent on ``/bridge/route``.
+    """The routes the autopilot followed in a run: the scenario's from t = 0, those sent on ``/bridge/route`` and the NMEA
+    gateway's legs (``/nmea/route``).
 
     A route sent is taken as the autopilot takes it (:meth:`~ship_autopilot.core.AutopilotCore.set_route`):
     one it would refuse (another frame, a turn without room for its wheel-over, no track settings)
@@ -233,18 +234,21 @@ def routes_followed(log: Path, scenario, frame: str, settings, speed: float) -> 
     """
     from ship_autopilot.track import check_route
     from ship_bridge.bag import read_messages
-    from ship_msgs.convert import InvalidMessage, read_route
+    from ship_msgs.convert import InvalidMessage, read_joint_state, read_route, read_route_joints
     from ship_sim.route import Route, TrackError
 
     taken: list[tuple[float, Optional[Any], str]] = []  # (time, route or None for an empty one, source)
     if scenario.route:
         taken.append((0.0, scenario.track_route(), "scenario"))
     frames = _world_frames(frame)
-    for _, ns, msg in read_messages(log, [T.ROUTE.name]):
+    for topic, ns, msg in read_messages(log, [T.ROUTE.name, T.NMEA_ROUTE.name]):
         try:
-            waypoints = read_route(msg, frames)
+            if topic == T.NMEA_ROUTE.name:  # the gateway's own (the log keeps only those on its channel)
+                waypoints = read_route_joints(read_joint_state(msg)[1])
+            else:
+                waypoints = read_route(msg, frames)
             if not waypoints:
-                taken.append((ns * 1e-9, None, T.ROUTE.name))
+                taken.append((ns * 1e-9, None, topic))
                 continue
             if settings.track is None:
                 continue
@@ -252,7 +256,7 @@ def routes_followed(log: Path, scenario, frame: str, settings, speed: float) -> 
             check_route(route, settings.track, speed)
         except (InvalidMessage, TrackError):
             continue  # refused by the autopilot: the mode and course stay
-        taken.append((ns * 1e-9, route, T.ROUTE.name))
+        taken.append((ns * 1e-9, route, topic))
     orders = orders_given(log)
     out = []
     for i, (start, route, source) in enumerate(taken):

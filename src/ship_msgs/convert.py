@@ -422,3 +422,29 @@ def read_route(msg, frames: Sequence[str]) -> list[tuple[float, float]]:
             raise InvalidMessage(f"route waypoint {i} must be finite and within +/-{MAX_WAYPOINT_M:g} m, found ({north!r}, {east!r})")
         out.append((north, east))
     return out
+
+
+def route_joints(waypoints: Sequence[Sequence[float]]) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The names and positions of a route as a signed JointState carries it (``/nmea/route``): ``wp<i>_north``, ``wp<i>_east`` [m]."""
+    names = tuple(f"wp{i}_{axis}" for i in range(len(waypoints)) for axis in ("north", "east"))
+    return names, tuple(float(v) for w in waypoints for v in w)
+
+
+def read_route_joints(joints: dict[str, tuple[float, float]]) -> list[tuple[float, float]]:
+    """(north, east) waypoints [m] of a route JointState's joints (:func:`route_joints`), validated.
+
+    Raises
+    ------
+    InvalidMessage
+        Names other than ``wp0_north, wp0_east, wp1_north, ...`` in that order, fewer than 2 waypoints, or a
+        coordinate beyond +/-``MAX_WAYPOINT_M``.
+    """
+    n = len(joints) // 2
+    names, _ = route_joints([(0.0, 0.0)] * n)
+    if n < 2 or tuple(joints) != names:
+        raise InvalidMessage(f"route joints must be {', '.join(route_joints([(0.0, 0.0)] * 2)[0])}, ... (2 or more waypoints), "
+                             f"found {short(list(joints))}")
+    values = [joints[name][0] for name in names]
+    if any(abs(v) > MAX_WAYPOINT_M for v in values):
+        raise InvalidMessage(f"route waypoints must be within +/-{MAX_WAYPOINT_M:g} m, found {short(values)}")
+    return list(zip(values[0::2], values[1::2]))

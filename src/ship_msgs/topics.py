@@ -17,6 +17,8 @@ from typing import Any
 
 #: Roles of the processes in the graph (the nodes bringup starts).
 PLANT, AUTOPILOT, STABILIZER, RECORDER = "plant", "autopilot", "stabilizer", "recorder"
+#: The NMEA 0183 gateway (``bringup --nmea``): the graph's member that talks to chart plotters (``ship_bridge.nmea_gateway``).
+NMEA = "nmea"
 
 #: Depth of the reader queues on topics outsiders may write (commands, setpoints) and of the recorder's:
 #: a burst is counted and logged, not dropped.
@@ -215,7 +217,7 @@ CLOCK = Topic(
     "states, and the plant publishes it only while an outside reader listens", "", "every control period, before the state of that instant", PER_STEP,
 )
 STATE = Topic(
-    "/ship/state", "sensor_msgs/msg/JointState", PLANT, (AUTOPILOT, STABILIZER, RECORDER),
+    "/ship/state", "sensor_msgs/msg/JointState", PLANT, (AUTOPILOT, STABILIZER, RECORDER, NMEA),
     "name[i] is a degree of freedom or actuator the vessel models; position/velocity in SI: "
     "yaw = gyro heading psi [rad, 0..2pi, NED, clockwise from north] and psi_dot [rad/s]; "
     "rudder = rudder angle [rad, + to starboard turn] and rate [rad/s]; cruise ship adds roll "
@@ -232,7 +234,7 @@ ODOMETRY = Topic(
     WORLD_FRAME, "every control period", PER_STEP,
 )
 RUDDER_COMMAND = Topic(
-    "/autopilot/rudder_command", "sensor_msgs/msg/JointState", AUTOPILOT, (PLANT, RECORDER),
+    "/autopilot/rudder_command", "sensor_msgs/msg/JointState", AUTOPILOT, (PLANT, RECORDER, NMEA),
     "name = [steering actuator: rudder on the ore carrier, pod on the cruise ship], position = [commanded "
     "angle delta* rad, + turns to starboard]; header.stamp = stamp of the state it answers; effort = the link's tag",
     BODY_FRAME, "one per /ship/state message", PER_STEP, signed=True,
@@ -248,7 +250,7 @@ WAVE_ELEVATION = Topic(
     "wave elevation at midship [m, + up]; logged at the step's sim time", "", "every control period (cruise ship)", PER_STEP,
 )
 SET_COURSE = Topic(
-    "/autopilot/set_course", "sensor_msgs/msg/JointState", AUTOPILOT, (PLANT, RECORDER),
+    "/autopilot/set_course", "sensor_msgs/msg/JointState", AUTOPILOT, (PLANT, RECORDER, NMEA),
     "name = [course], position = [the course the autopilot steers, rad, 0..2pi, NED, clockwise from north]; "
     "header.stamp = stamp of the order it took (/console/course_order), or of the state at which it engaged on its "
     "own heading or began a route leg; effort = the link's tag",
@@ -290,7 +292,7 @@ SOG_KN = Topic(
     "speed over ground, kn (human edge)", "", "once per sim second",
 )
 XTE_M = Topic(
-    "/bridge/cross_track_error", "std_msgs/msg/Float64", AUTOPILOT, (RECORDER,),
+    "/bridge/cross_track_error", "std_msgs/msg/Float64", AUTOPILOT, (RECORDER, NMEA),
     "cross-track error to the active leg, m, + to starboard of the track (human edge)", "",
     "once per sim second while a route is followed",
 )
@@ -300,7 +302,7 @@ ROLL_DEG = Topic(
 )
 
 DIAGNOSTICS = Topic(
-    "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),
+    "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER, NMEA),
     "alarms: status[i].name = <node>/<alarm> (off_heading, gyro_timeout, command_timeout, rejected_input, "
     "no_valid_gains, controller_lost; in track mode cross_track, course_difference, wheel_over_pre_warning, end_of_track), "
     "level OK/WARN/ERROR, message text, values key/value details",
@@ -315,10 +317,26 @@ PARAMETER_EVENTS = Topic(
     "", "on every change", Qos(depth=1000, durability=Durability.VOLATILE),
 )
 
+NMEA_ORDER = Topic(
+    "/nmea/course_order", "sensor_msgs/msg/JointState", NMEA, (PLANT, RECORDER),
+    "a heading order from the NMEA side (an HTC's heading-to-steer), for the console: name = [course], position = "
+    "[course ordered, rad, 0..2pi]; header.stamp = sim time of the gateway's latest state when it took the order; "
+    "effort = the link's tag. The console makes it the course in force, as a user's setpoint",
+    BODY_FRAME, "on every new heading order of an HTC (at most one per order interval)",
+    Qos(depth=100, durability=Durability.VOLATILE), signed=True,
+)
+NMEA_ROUTE = Topic(
+    "/nmea/route", "sensor_msgs/msg/JointState", NMEA, (AUTOPILOT, RECORDER),
+    "the leg a chart plotter steers (APB's bearing origin to destination through RMB's destination), as a route for "
+    "the track mode: name = [wp0_north, wp0_east, wp1_north, wp1_east], position = the waypoints [m] in odom_ned; "
+    "header.stamp = sim time of the gateway's latest state; effort = the link's tag",
+    BODY_FRAME, "on every new leg", Qos(depth=10, durability=Durability.VOLATILE), signed=True,
+)
+
 #: Every topic of the contract, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (
     CLOCK, COURSE_SETPOINT, ROUTE, STATE, ODOMETRY, RUDDER_COMMAND, STABILIZER_COMMAND, COURSE_ORDER, SET_COURSE, WAVE_ELEVATION,
-    HEADING_DEG, RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, DIAGNOSTICS, PARAMETER_EVENTS,
+    HEADING_DEG, RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, DIAGNOSTICS, PARAMETER_EVENTS, NMEA_ORDER, NMEA_ROUTE,
 )
 
 #: Joints the plant appends to every vessel's in ``/ship/state``: position [m] in odom_ned and velocity over ground [m/s].
@@ -394,7 +412,7 @@ CONTROLLERS: dict[str, Controller] = {
 }
 
 #: The graph's other nodes: role -> module run as ``python -m module``.
-NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder"}
+NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder", NMEA: "ship_bridge.nmea_gateway"}
 
 
 def by_name(name: str) -> Topic:

@@ -167,6 +167,7 @@ class PlantStats:
     rejected: int = 0
     rejected_by_reason: dict[str, int] = field(default_factory=dict)
     orders: int = 0  # the console's orders: the officer's and the users' setpoints it took
+    nmea_orders: int = 0  # of which from the NMEA gateway (/nmea/course_order)
     wall_start: float = 0.0
     wall_end: float = 0.0
 
@@ -211,6 +212,7 @@ class PlantProtocol:
         self._connected_at: Optional[float] = None
         self._published = False  # live: the state at t = 0 is out
         self._last_rejected_ns: Optional[int] = None
+        self._last_nmea_ns = -1  # stamp of the last NMEA order taken
         self._end_ns = None if run.duration is None else int(round(run.duration * NS))
         self._hold_ns = int(round(run.command_hold * NS))
 
@@ -360,6 +362,18 @@ class PlantProtocol:
         """
         return self._order(course)
 
+    def nmea_order(self, course: float, stamp_ns: int) -> list[Decision]:
+        """An order of the NMEA gateway [rad] (an HTC's heading, on its signed ``/nmea/course_order``): as a user's setpoint.
+
+        Refused as a replay when stamped before the last one taken (a past order of the gateway's sent again).
+        """
+        if stamp_ns < self._last_nmea_ns:
+            return self.reject(T.NMEA_ORDER.name, "replay", f"stamp {stamp_ns / NS:.3f} s is before that of the last NMEA order "
+                                                            f"taken, {self._last_nmea_ns / NS:.3f} s", what="order on ")
+        self._last_nmea_ns = stamp_ns
+        self.stats.nmea_orders += 1
+        return self._order(course)
+
     def announced(self, now: float, course: float, stamp_ns: int) -> list[Decision]:
         """The autopilot announced the course it steers [rad], stamped ``stamp_ns`` (``/autopilot/set_course``).
 
@@ -458,6 +472,7 @@ class PlantProtocol:
             "rejected_commands": self.stats.rejected,
             "rejected_by_reason": dict(self.stats.rejected_by_reason),
             "orders": self.stats.orders,
+            "orders_nmea": self.stats.nmea_orders,
             "alarms_raised": dict(self.panel.raised_count),
             "controllers_lost_at_end": sorted(self.lost),
             "complete": self.done and self.at_end(),

@@ -115,6 +115,7 @@ class PlantNode:
                              qos=deep(controller.command))
         rosenv.subscribe(self.node, T.SET_COURSE, self._on_set_course, raw=True, qos=deep(T.SET_COURSE))
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=deep(T.COURSE_SETPOINT))
+        rosenv.subscribe(self.node, T.NMEA_ORDER, self._on_nmea_order, raw=True, qos=deep(T.NMEA_ORDER))
         self.watch = rosenv.GraphWatch(self.node, self.protocol.panel, run.controllers)
         self.info = info
         self._new_vessel: Optional[Vessel] = None  # a sea a parameter asked for, for the next step
@@ -248,6 +249,21 @@ class PlantNode:
             self._do(self.protocol.reject(T.COURSE_SETPOINT.name, "order", str(exc), what="course setpoint on "))
             return
         self._do(self.protocol.setpoint(course))
+
+    def _on_nmea_order(self, data: bytes) -> None:
+        """The NMEA gateway's order (signed): the course in force, as a user's setpoint."""
+        try:
+            ns, _, joints = self.conv.parse_joint_state(data, required=("course",), key=self.key, topic=T.NMEA_ORDER.name)
+            course = joints["course"][0]
+            if not 0.0 <= course < 2 * math.pi:
+                raise self.conv.InvalidMessage(f"NMEA order {course!r} rad is not within 0..2 pi")
+        except self.conv.Unauthenticated as exc:
+            self._do(self.protocol.reject(T.NMEA_ORDER.name, "unauthenticated", str(exc), alarm=AlarmName.FOREIGN_INPUT, what="order on "))
+            return
+        except self.conv.InvalidMessage as exc:
+            self._do(self.protocol.reject(T.NMEA_ORDER.name, "malformed", str(exc), what="order on "))
+            return
+        self._do(self.protocol.nmea_order(course, ns))
 
     def _on_set_course(self, data: bytes) -> None:
         """The autopilot's announcement (signed): in lockstep, the acknowledgement of the officer's order."""

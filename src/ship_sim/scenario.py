@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from ship_base.config import ConfigError, load, read_yaml, resolve, setting
+from ship_base.geodesy import Datum
 from ship_msgs import topics as T
 
 from ship_base.units import DEG
@@ -87,6 +88,11 @@ class Scenario:
         {ros__parameters: {...}}``; one per node, or several nodes in one file), handed to every
         node as ``--params-file``; the nodes check every value as a ``ros2 param set`` of it.
         YAML: a path or a list of paths, relative to the scenario file.
+    datum : Datum or None
+        Where the NED origin lies on the Earth (YAML ``datum: {lat_deg, lon_deg}``): the NMEA
+        gateway's positions and a GPX route's waypoints; None: :data:`ship_base.geodesy.DEFAULT_DATUM`.
+        A scenario may give its route as a GPX file instead (YAML ``route_gpx``: a name in
+        ``config/routes`` or a path relative to the scenario file; :func:`scenario_data`).
     """
 
     vessel: str = setting("vessel", expect="a vessel name from config/vessels")
@@ -105,6 +111,7 @@ class Scenario:
     current: Optional[Current] = setting("current", default=None)
     route: tuple[Waypoint, ...] = setting("route", default=())
     parameters: tuple[str, ...] = setting("parameters", expect="parameters files (ros2 param dumps of the nodes)", default=())
+    datum: Optional[Datum] = setting("datum", default=None)
     name: str = setting("name", default="scenario")
 
     def __post_init__(self) -> None:
@@ -143,10 +150,10 @@ class Scenario:
         return VesselContext(seed=self.seed, yaw_disturbance=self.yaw_disturbance, waves=self.waves, speed_kn=self.speed_kn)
 
 
-def named(key: str, name_or_path: str, folder: str) -> Path:
+def named(key: str, name_or_path: str, folder: str, suffix: str = ".yaml") -> Path:
     """:func:`ship_base.config.resolve`, its error naming the key the name came from."""
     try:
-        return resolve(name_or_path, folder)
+        return resolve(name_or_path, folder, suffix)
     except ConfigError as exc:
         raise ConfigError(f"{key}: {exc}") from None
 
@@ -213,9 +220,35 @@ def scenario_data(name_or_path: str | Path, seed: int | None = None) -> tuple[di
         data["parameters"] = [data["parameters"]]
     if isinstance(data.get("parameters"), list):  # relative to the scenario file
         data["parameters"] = [str((path.parent / f).resolve()) if isinstance(f, str) else f for f in data["parameters"]]
+    if "route_gpx" in data:
+        data["route"] = gpx_route(data.pop("route_gpx"), data, path.parent, where)
     if seed is not None:
         data["seed"] = seed
     return data, where
+
+
+def gpx_route(name_or_path: Any, data: dict[str, Any], folder: Path, where: str) -> list[dict[str, float]]:
+    """The waypoints of a scenario's ``route_gpx`` (:func:`ship_nmea.gpx.read_route`, at the scenario's datum) as its ``route``.
+
+    Raises
+    ------
+    ConfigError
+        Both ``route`` and ``route_gpx``, an unknown route name, a file that is no GPX route, a bad datum.
+    """
+    from ship_nmea.gpx import GpxError, read_route
+
+    if "route" in data:
+        raise ConfigError(f"{where} route_gpx: a scenario gives its route as route or as route_gpx; found both")
+    if not isinstance(name_or_path, str) or not name_or_path:
+        raise ConfigError(f"{where} route_gpx: expected a route name in config/routes or a GPX file, found {name_or_path!r}")
+    local = folder / name_or_path
+    file = local if local.suffix == ".gpx" and local.is_file() else named("route_gpx", name_or_path, "routes", ".gpx")
+    datum = load(Datum, data["datum"], f"{where} datum") if data.get("datum") is not None else Datum()
+    try:
+        route = read_route(file, datum)
+    except (GpxError, OSError) as exc:
+        raise ConfigError(f"{where} route_gpx: {exc}") from None
+    return [{"north_m": float(n), "east_m": float(e)} for n, e in route.waypoints]
 
 
 def load_scenario(name_or_path: str | Path, seed: int | None = None) -> Scenario:
