@@ -352,3 +352,19 @@ def test_a_route_goes_in_joint_names_and_comes_back_only_in_their_order():
     for bad in ({k: joints[k] for k in names[:2]}, dict(reversed(list(joints.items()))), {**joints, "wp0_north": (1e8, 0.0)}):
         with pytest.raises(C.InvalidMessage):
             C.read_route_joints(bad)
+
+
+def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named():
+    from ship_bridge.bringup import arguments
+
+    with pytest.raises(SystemExit) as exc:
+        arguments().parse_args(["--nmea", "serial:///dev/ttyS0"])
+    assert exc.value.code == 2
+    assert [str(e) for e in arguments().parse_args(["--nmea", "udp://127.0.0.1:10110", "--nmea", "tcp://127.0.0.1:10110"]).nmea] == \
+        ["udp://127.0.0.1:10110", "tcp://127.0.0.1:10110"]
+    port = _free_port()
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", port))
+        taken.listen()
+        with pytest.raises(ValueError, match=f"--nmea tcp://127.0.0.1:{port}: cannot open it \\(the address is in use\\)"):
+            NmeaSockets([endpoint(f"tcp://127.0.0.1:{port}")])

@@ -347,7 +347,8 @@ def log_metrics(log: Path, scenario, info, frame: str, lockstep: bool = True) ->
 def _routes_logged(log: Path) -> bool:
     from ship_bridge.bag import scan_log
 
-    return bool(scan_log(log).counts.get(T.ROUTE.name))
+    counts = scan_log(log).counts
+    return bool(counts.get(T.ROUTE.name) or counts.get(T.NMEA_ROUTE.name))
 
 
 def _finite_or_none(obj):
