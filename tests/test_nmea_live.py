@@ -327,6 +327,12 @@ def test_the_sentences_agree_with_the_logs_states_at_the_same_times(session):
         assert (float(vtg.true_track), float(vtg.spd_over_grnd_kts)) == (float(rmc.true_course), float(rmc.spd_over_grnd))
         checked.update(HDT=len(hdt), GGA=1)
     assert checked["GGA"] > 100 and checked["HDT"] == 10 * checked["GGA"]
+    # the autopilot's state (HTD): heading control on 045 after the HTC, track control on the leg after the plotter's route
+    htd = {t_ns: next(s for s in sentences if s.sentence_type == "HTD") for t_ns, sentences in _blocks(session["streams"]["tcp"])}
+    turned = [h for t, h in htd.items() if session["turned_at"] <= t / NS <= session["leg_at"] - 5.0]
+    on_leg = [h for t, h in htd.items() if t / NS >= session["leg_at"] + 5.0]
+    assert turned and {(h.steering_mode, h.heading_to_steer) for h in turned} == {("S", "45.0")}
+    assert on_leg and {h.steering_mode for h in on_leg} == {"T"} and all(abs(float(h.track) - LEG) <= 0.2 for h in on_leg)
     rolls = [math.degrees(j["roll"][0]) for j in states.values()]
     assert max(map(abs, rolls)) > 0.1  # the sea rolls the ship: the XDR carried something to agree with
 
