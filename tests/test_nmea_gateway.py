@@ -368,3 +368,22 @@ def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named():
         taken.listen()
         with pytest.raises(ValueError, match=f"--nmea tcp://127.0.0.1:{port}: cannot open it \\(the address is in use\\)"):
             NmeaSockets([endpoint(f"tcp://127.0.0.1:{port}")])
+
+
+def test_a_client_that_never_ends_its_line_cannot_keep_the_reader():
+    port = _free_port()
+    io = NmeaSockets([endpoint(f"tcp://127.0.0.1:{port}")])
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as vandal:
+            _until(lambda: list(io.lines()) == [] and io.clients, "the connection")
+            import threading
+
+            sender = threading.Thread(target=vandal.sendall, args=(b"$" + b"x" * 8_000_000,))  # no line end, ever
+            sender.start()
+            _until(lambda: io.selector.select(0), "the first bytes")
+            got = list(io.lines())
+            assert got == [(got[0][0], Overlong(83))] and io.stats["bytes_read"] <= 64 * 65536  # one call: 64 reads at most
+            _until(lambda: list(io.lines()) == [] and io.stats["bytes_read"] == 8_000_001, "the rest, in later calls")
+            sender.join()
+    finally:
+        io.close()

@@ -225,7 +225,7 @@ class GatewayNode:
 
     def stats(self) -> dict:
         """What the gateway sent and took, for bringup's summary."""
-        return {"input": self.core.stats(), "sockets": dict(self.sockets.stats), "foreign_inputs": self.foreign,
+        return {"rejected": self.core.rejected, "input": self.core.stats(), "sockets": dict(self.sockets.stats), "foreign_inputs": self.foreign,
                 "alarms_raised": dict(self.core.panel.raised_count), "alr_numbers": dict(self.alerts.numbers), "cpu": self.cpu.summary()}
 
 

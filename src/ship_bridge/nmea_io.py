@@ -232,17 +232,21 @@ class NmeaSockets:
         sock.close()
 
     # ---- input ---------------------------------------------------------------------------
-    def lines(self) -> Iterator[tuple[object, Union[bytes, Overlong]]]:
+    def lines(self, max_reads: int = 64) -> Iterator[tuple[object, Union[bytes, Overlong]]]:
         """``(peer, line)`` for what has come in: a line's bytes with its line end, or an :class:`Overlong`.
 
         Reads from the sockets only when the lines read before have been taken, so a caller that
-        stops (its time budget spent) leaves the rest in the kernel's buffers.
+        stops (its time budget spent) leaves the rest in the kernel's buffers; and at most
+        ``max_reads`` rounds over the sockets per call (64 KiB each per socket), so a client that
+        sends without a line end, faster than it is read, cannot keep the caller here.
         """
-        while True:
+        for _ in range(max_reads):
             while self.pending:
                 yield self.pending.popleft()
             if not self._read():
                 return
+        while self.pending:
+            yield self.pending.popleft()
 
     def _read(self) -> bool:
         """One round over the ready sockets; whether anything came."""
