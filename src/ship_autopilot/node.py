@@ -9,8 +9,9 @@ these machines; the node reads no ``/clock``. States and orders without the run'
 commands and announcements carry the tag.
 
 Track mode: a route from the scenario (at the graph's start), on ``/bridge/route`` (``nav_msgs/Path``
-in ``odom_ned``) or from the NMEA gateway on its signed ``/nmea/route`` (a chart plotter's leg) puts the core on track control; the state's ``north``/``east`` joints are its
-position. A restarted autopilot comes up in heading mode on the course in force, as a real one does.
+in ``odom_ned``) or from the NMEA gateway on its signed ``/nmea/route`` (a chart plotter's leg) puts
+the core on track control; the state's ``north``/``east`` joints are its position. A restarted
+autopilot comes up in heading mode on the course in force, as a real one does.
 """
 
 from __future__ import annotations
@@ -101,8 +102,8 @@ class AutopilotNode:
         self.pub_xte = rosenv.publisher(self.node, T.XTE_M)
         self.route_frames = (T.WORLD_FRAME, T.world_frame(graph_id))
         rosenv.subscribe(self.node, T.ROUTE, self._on_route, qos=T.ROUTE.qos.subscriber())
-        rosenv.subscribe(self.node, T.NMEA_ROUTE, self._on_nmea_route, raw=True, qos=T.NMEA_ROUTE.qos.subscriber(T.INBOUND_DEPTH))
         self._nmea_route_ns = -1  # stamp of the last route taken from the NMEA gateway (an older one is a replay)
+        rosenv.subscribe(self.node, T.NMEA_ROUTE, self._on_nmea_route, raw=True, qos=T.NMEA_ROUTE.qos.subscriber(T.INBOUND_DEPTH))
         rosenv.subscribe(self.node, T.COURSE_ORDER, self._on_order, raw=True, qos=T.COURSE_ORDER.qos.subscriber(T.INBOUND_DEPTH))
         self.watch = rosenv.GraphWatch(self.node, self.core.panel, controllers)
         self.params: Optional[params.ParamSet] = None
@@ -160,10 +161,7 @@ class AutopilotNode:
     def _on_order(self, data: bytes) -> None:
         """The console's order (signed): the course in force."""
         try:
-            ns, _, joints = self.conv.parse_joint_state(data, required=("course",), key=self.key, topic=T.COURSE_ORDER.name)
-            course = joints["course"][0]
-            if not 0.0 <= course < 2 * math.pi:
-                raise self.conv.InvalidMessage(f"course order {course!r} rad is not within 0..2 pi")
+            ns, course = self.conv.parse_course(data, self.key, T.COURSE_ORDER.name)
         except self.conv.Unauthenticated as exc:
             self._foreign(T.COURSE_ORDER, "course order", exc)
             return

@@ -196,6 +196,23 @@ def parse_joint_state(data: bytes, required: Sequence[str] = (), key: LinkKey | 
     return checked_stamp(sec, nanosec), frame, _joints(names, position, velocity, required)
 
 
+def parse_course(data: bytes, key: LinkKey, topic: str) -> tuple[int, float]:
+    """Stamp [ns] and course [rad, 0..2 pi) of an order on a signed ``topic`` (``name: [course]``), validated.
+
+    Raises
+    ------
+    Unauthenticated
+        Without the graph's tag for ``topic``.
+    InvalidMessage
+        Not a JointState with a ``course``, or a course outside 0..2 pi.
+    """
+    ns, _, joints = parse_joint_state(data, required=("course",), key=key, topic=topic)
+    course = joints["course"][0]
+    if not 0.0 <= course < 2 * math.pi:
+        raise InvalidMessage(f"{topic}: course {course!r} rad is not within 0..2 pi")
+    return ns, course
+
+
 def _command(joints: dict[str, tuple[float, float]], allowed: Sequence[str], limits: dict[str, float] | None) -> dict[str, float]:
     if not joints:
         raise InvalidMessage("command JointState names no actuator")

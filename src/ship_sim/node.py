@@ -253,10 +253,7 @@ class PlantNode:
     def _on_nmea_order(self, data: bytes) -> None:
         """The NMEA gateway's order (signed): the course in force, as a user's setpoint."""
         try:
-            ns, _, joints = self.conv.parse_joint_state(data, required=("course",), key=self.key, topic=T.NMEA_ORDER.name)
-            course = joints["course"][0]
-            if not 0.0 <= course < 2 * math.pi:
-                raise self.conv.InvalidMessage(f"NMEA order {course!r} rad is not within 0..2 pi")
+            ns, course = self.conv.parse_course(data, self.key, T.NMEA_ORDER.name)
         except self.conv.Unauthenticated as exc:
             self._do(self.protocol.reject(T.NMEA_ORDER.name, "unauthenticated", str(exc), alarm=AlarmName.FOREIGN_INPUT, what="order on "))
             return
