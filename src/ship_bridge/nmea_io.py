@@ -25,7 +25,7 @@ import selectors
 import socket
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Iterator, Optional, Union
+from typing import Iterator, Union
 from urllib.parse import urlsplit
 
 from ship_nmea.sentence import MAX_LINE

@@ -30,14 +30,14 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from enum import Enum
-from typing import Callable, Optional, Union
+from typing import Optional, Union
 
 from ship_base.alarms import AlarmPanel, Level
 from ship_base.config import setting
 from ship_base.geodesy import Datum
 from ship_base.units import DEG, NMI, NS
 from ship_nmea import encode
-from ship_nmea.parse import DEFAULT_TALKERS, Apb, Cause, Htc, Rejection, Result, Rmb, Xte
+from ship_nmea.parse import DEFAULT_TALKERS, Apb, Cause, Htc, Rejection, Result, Rmb, Xte, parse
 from ship_nmea.values import HeadingTrackControl, NorthReference, SteeringMode, TurnMode
 
 TWO_PI = 2.0 * math.pi
@@ -325,18 +325,12 @@ class InputCore:
         Where the plant's plane lies: RMB's destination in latitude and longitude to (north, east).
     talkers : frozenset of str
         Talkers listened to (:data:`ship_nmea.parse.DEFAULT_TALKERS`).
-    parse : callable
-        ``parse(line, talkers) -> Result``; :func:`ship_nmea.parse.parse` by default.
     """
 
-    def __init__(self, config: GatewayConfig, datum: Datum, talkers: frozenset[str] = DEFAULT_TALKERS,
-                 parse: Optional[Callable[..., Result]] = None):
-        from ship_nmea.parse import parse as default_parse
-
+    def __init__(self, config: GatewayConfig, datum: Datum, talkers: frozenset[str] = DEFAULT_TALKERS):
         self.config = config
         self.datum = datum
         self.talkers = talkers
-        self._parse = parse or default_parse
         self.panel = AlarmPanel("nmea")
         self.accepted = 0
         self.counts: dict[str, int] = {}  # cause name (lower case) -> lines
@@ -374,7 +368,7 @@ class InputCore:
 
     def line(self, raw: bytes, now: float, t: float, peer: object = None) -> None:
         """One line as received (its ``<CR><LF>`` optional) at wall time ``now`` [s], sim time ``t`` [s], from ``peer``."""
-        result = self._parse(raw, self.talkers)
+        result = parse(raw, self.talkers)
         if isinstance(result, Rejection):
             self._count(result.cause, result.detail, t)
             return
