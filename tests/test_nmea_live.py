@@ -182,6 +182,7 @@ def session(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("nmea")
     udp, tcp = free_port(socket.SOCK_DGRAM, pair=True), free_port()
     plotter_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    plotter_sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)  # some seconds of datagrams for a reader held back
     plotter_sock.bind(("127.0.0.1", udp))  # the plotter's UDP input, before the gateway sends to it
     scenario = {"name": "nmea_live", "vessel": "cruise_ship", "controllers": [T.AUTOPILOT], "initial_heading_deg": HEADING0, "seed": 1,
                 "waves": {"kind": "irregular", "significant_height_m": 0.88, "modal_period_s": 7.5, "direction_deg": 90.0}}
@@ -273,23 +274,35 @@ def test_the_run_ended_cleanly_and_the_gateway_served_both_streams(session):
     assert all(len(session["streams"][k]) > 1000 for k in ("udp", "tcp"))
 
 
-def _check_stream(session, kind: str) -> None:
+RATES = {"HDT": 10, "THS": 10, "ROT": 10, "RSA": 5, "XDR": 10, "GGA": 1, "RMC": 1, "VTG": 1, "VHW": 1, "HTD": 1}  # per sim s
+
+
+def _parsed_blocks(session, kind: str) -> list[tuple[int, Counter]]:
+    """Every line of the stream checked (its checksum, by hand and by pynmea2), and the sentences of each sim second."""
     lines = session["streams"][kind]
     for line in lines:
         assert line.startswith("$") and len(line) + 2 <= 82 and int(line[-2:], 16) == nmea_reference.xor(line), line
         nmea_reference.parse(line)  # pynmea2, the checksum required
-    blocks = _blocks(lines)
+    return [(t_ns, Counter(s.sentence_type for s in sentences)) for t_ns, sentences in _blocks(lines)]
+
+
+def test_the_tcp_stream_parses_with_valid_checksums_and_comes_at_the_configured_rates(session):
+    blocks = _parsed_blocks(session, "tcp")
     assert len(blocks) > 100
-    rates = {"HDT": 10, "THS": 10, "ROT": 10, "RSA": 5, "XDR": 10, "GGA": 1, "RMC": 1, "VTG": 1, "VHW": 1, "HTD": 1}  # per sim s
-    for t_ns, sentences in blocks:
-        counts = Counter(s.sentence_type for s in sentences)
-        assert {k: counts[k] for k in rates} == rates, (kind, t_ns / NS, counts)
+    for t_ns, counts in blocks:
+        assert {k: counts[k] for k in RATES} == RATES, (t_ns / NS, counts)
     assert [t for t, _ in blocks] == list(range(blocks[0][0], blocks[-1][0] + 1, NS))  # every sim second, none missed
 
 
-def test_both_streams_parse_with_valid_checksums_and_come_at_their_rates(session):
-    for kind in ("udp", "tcp"):
-        _check_stream(session, kind)
+def test_the_udp_stream_parses_with_valid_checksums_and_loses_at_most_a_few_datagrams(session):
+    """UDP may lose a datagram (a reader the host holds back, its socket's buffer full): what came is checked, and
+    no sim second holds more than its rates."""
+    blocks = _parsed_blocks(session, "udp")
+    assert len(blocks) > 100
+    complete = sum({k: counts[k] for k in RATES} == RATES for _, counts in blocks)
+    assert all(counts[k] <= n for _, counts in blocks for k, n in RATES.items())
+    print(f"UDP: {complete} of {len(blocks)} sim seconds complete")
+    assert complete >= 0.9 * len(blocks)
 
 
 def _off(reading_deg: float, true_deg: float) -> float:

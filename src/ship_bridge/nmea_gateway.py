@@ -38,8 +38,10 @@ from ship_nmea.gateway import AlertBoard, AutopilotReport, GatewayConfig, Headin
 #: Wall s of input work per timer tick at most (the tick is every :data:`TICK` s: the input takes at most a quarter of a core).
 INPUT_BUDGET = 0.005
 TICK = 0.02
-#: Sim s after the autopilot's last cross-track error (published in track mode once a sim second) that HTD still says track mode.
-TRACK_MODE_HOLD_NS = 2 * NS
+#: Wall s after the autopilot's last cross-track error (it publishes one a sim second in track mode) that HTD still says
+#: track mode, unless the autopilot announces a course meanwhile (an order, which leaves track mode; or a new leg, followed by
+#: the next error). Wall time: a host that holds the gateway back a moment does not flip the mode at 20x real time.
+TRACK_MODE_HOLD = 2.0
 
 
 @dataclass(frozen=True)
@@ -105,7 +107,7 @@ class GatewayNode:
         self.now_ns: Optional[int] = None  # sim time of the latest state
         self.set_course: Optional[float] = None
         self.command: Optional[float] = None
-        self._xte_ns = -math.inf  # gateway sim time of the autopilot's last cross-track error
+        self._xte_wall = -math.inf  # wall time of the autopilot's last cross-track error
         self._autopilot_alarms: set[str] = set()
         self.foreign = 0
         self.cpu = rosenv.CpuMeter()
@@ -147,7 +149,7 @@ class GatewayNode:
         c = self.ap_config
         if c is None:
             return None
-        track = self.now_ns is not None and self.now_ns - self._xte_ns <= TRACK_MODE_HOLD_NS
+        track = time.monotonic() - self._xte_wall <= TRACK_MODE_HOLD
         return AutopilotReport(track_mode=track, set_course=self.set_course, command=self.command, steering_limit=self.info.steering_limit,
                                off_heading_limit=c.off_heading_limit, turn_rate=c.turn_rate.max_rate if c.turn_rate else None,
                                off_track_limit=c.track_limits.cross_track, off_heading="autopilot/off_heading" in self._autopilot_alarms,
@@ -158,6 +160,7 @@ class GatewayNode:
         if got is not None:
             self.set_course = got[1]["course"][0]
             self.core.announced(self.set_course)
+            self._xte_wall = -math.inf  # track mode again from the next cross-track error (a new leg), not after an order
 
     def _on_command(self, data: bytes) -> None:
         got = self._signed(T.RUDDER_COMMAND, data, (self.info.steering_joint,))
@@ -165,8 +168,7 @@ class GatewayNode:
             self.command = got[1][self.info.steering_joint][0]
 
     def _on_cross_track(self, data: bytes) -> None:
-        if self.now_ns is not None:
-            self._xte_ns = self.now_ns
+        self._xte_wall = time.monotonic()
 
     def _on_diagnostics(self, data: bytes) -> None:
         """The graph's alarms (its own signed messages only; the gateway's own come from its panel) as ALR."""
