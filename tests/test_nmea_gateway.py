@@ -354,8 +354,8 @@ def test_a_route_goes_in_joint_names_and_comes_back_only_in_their_order():
             C.read_route_joints(bad)
 
 
-def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named():
-    from ship_bridge.bringup import arguments
+def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named(tmp_path):
+    from ship_bridge.bringup import arguments, plan
 
     with pytest.raises(SystemExit) as exc:
         arguments().parse_args(["--nmea", "serial:///dev/ttyS0"])
@@ -368,6 +368,9 @@ def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named():
         taken.listen()
         with pytest.raises(ValueError, match=f"--nmea tcp://127.0.0.1:{port}: cannot open it \\(the address is in use\\)"):
             NmeaSockets([endpoint(f"tcp://127.0.0.1:{port}")])
+        with pytest.raises(ConfigError, match=f"--nmea tcp://127.0.0.1:{port}: cannot open it"):  # bringup, before any node
+            plan(arguments().parse_args(["--nmea", f"tcp://127.0.0.1:{port}", "--log-dir", str(tmp_path)]))
+    assert not list(tmp_path.iterdir())  # no run directory
 
 
 def test_a_client_that_never_ends_its_line_cannot_keep_the_reader():

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ship_base.config import ConfigError
-from ship_bridge.nmea_io import endpoint_arg as nmea_endpoint
+from ship_bridge.nmea_io import NmeaSockets, endpoint_arg as nmea_endpoint
 from ship_bridge.summary import _finite_or_none, incompleteness, log_metrics, print_summary, recorder_gaps, rejections
 from ship_msgs import rosenv
 from ship_msgs import topics as T
@@ -383,6 +383,11 @@ def plan(args: argparse.Namespace) -> Plan:
     if args.summary_json and not args.summary_json.parent.is_dir():
         raise ConfigError(f"--summary-json {args.summary_json}: no such directory {args.summary_json.parent}")
     lockstep = bool(args.scenario) and not args.live
+    if args.nmea:
+        try:
+            NmeaSockets(args.nmea).close()  # a port in use is refused now, before the graph starts
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
     if args.foxglove:
         if lockstep:
             raise ConfigError("--foxglove: the live view is for live runs (add --live, or leave out --scenario)")
