@@ -32,6 +32,7 @@ from typing import Any, Optional, Sequence
 
 from ship_base.config import ConfigError
 from ship_bridge.claim import Claim
+from ship_bridge.nmea_io import endpoint_arg as nmea_endpoint
 from ship_bridge.planning import node_args, plan, ros_args
 from ship_bridge.run_report import incompleteness, json_safe, print_summary, recorder_gaps, rejections
 from ship_bridge.shm import clean_stale_shm
@@ -75,6 +76,8 @@ def arguments() -> argparse.ArgumentParser:
     parser.add_argument("--foxglove", action="store_true", help="live: serve the graph's topics to Foxglove (WebSocket on 127.0.0.1; "
                         "needs the foxglove extra)")
     parser.add_argument("--foxglove-port", type=int, default=8765, help="port of the Foxglove live view (default 8765; 0: any free one)")
+    parser.add_argument("--nmea", type=nmea_endpoint, action="append", metavar="URL", help="also run the NMEA 0183 gateway: "
+                        "udp://HOST:PORT (sentences to PORT, input on PORT+1) or tcp://HOST:PORT (a server); repeatable (docs/nmea.md)")
     sea = parser.add_argument_group("the sea and the ship (a live run's, or over a scenario's)")
     sea.add_argument("--sea", choices=["calm", *SEA_STATES], help="calm, or an ITTC sea state (Hs and the most probable modal period)")
     sea.add_argument("--hs", type=float, help="significant wave height [m] (irregular sea; default the sea state's)")
@@ -126,7 +129,8 @@ def _run(args: argparse.Namespace, env: dict[str, str], claim: Claim, signals: S
             recorder = start(T.RECORDER, [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
             ctrl = [start(role, node_args(p, role), env, ros_args(p)) for role in scenario.controllers]
             plant = start(T.PLANT, node_args(p, T.PLANT), env, ros_args(p))
-            children = [plant, *ctrl, recorder]
+            nmea = [start(T.NMEA, [*node_args(p, T.NMEA), *(f"--endpoint={e}" for e in args.nmea)], env)] if args.nmea else []
+            children = [plant, *ctrl, *nmea, recorder]
         taken = claim.result()
         if taken:
             stop(children, signal.SIGTERM)  # still at the gate (or importing): they published nothing

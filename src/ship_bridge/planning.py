@@ -95,6 +95,13 @@ def plan(args: argparse.Namespace) -> Plan:
     if args.summary_json and not args.summary_json.parent.is_dir():
         raise ConfigError(f"--summary-json {args.summary_json}: no such directory {args.summary_json.parent}")
     lockstep = bool(args.scenario) and not args.live
+    if args.nmea:
+        from ship_bridge.nmea_io import NmeaSockets
+
+        try:
+            NmeaSockets(args.nmea).close()  # a port in use is refused now, before the graph starts
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
     if args.foxglove:
         if lockstep:
             raise ConfigError("--foxglove: the live view is for live runs (add --live, or leave out --scenario)")

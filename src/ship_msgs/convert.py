@@ -196,6 +196,23 @@ def parse_joint_state(data: bytes, required: Sequence[str] = (), key: LinkKey | 
     return checked_stamp(sec, nanosec), frame, _joints(names, position, velocity, required)
 
 
+def parse_course(data: bytes, key: LinkKey, topic: str) -> tuple[int, float]:
+    """Stamp [ns] and course [rad, 0..2 pi) of an order on a signed ``topic`` (``name: [course]``), validated.
+
+    Raises
+    ------
+    Unauthenticated
+        Without the graph's tag for ``topic``.
+    InvalidMessage
+        Not a JointState with a ``course``, or a course outside 0..2 pi.
+    """
+    ns, _, joints = parse_joint_state(data, required=("course",), key=key, topic=topic)
+    course = joints["course"][0]
+    if not 0.0 <= course < 2 * math.pi:
+        raise InvalidMessage(f"{topic}: course {course!r} rad is not within 0..2 pi")
+    return ns, course
+
+
 def _command(joints: dict[str, tuple[float, float]], allowed: Sequence[str], limits: dict[str, float] | None) -> dict[str, float]:
     if not joints:
         raise InvalidMessage("command JointState names no actuator")
@@ -422,3 +439,29 @@ def read_route(msg, frames: Sequence[str]) -> list[tuple[float, float]]:
             raise InvalidMessage(f"route waypoint {i} must be finite and within +/-{MAX_WAYPOINT_M:g} m, found ({north!r}, {east!r})")
         out.append((north, east))
     return out
+
+
+def route_joints(waypoints: Sequence[Sequence[float]]) -> tuple[tuple[str, ...], tuple[float, ...]]:
+    """The names and positions of a route as a signed JointState carries it (``/nmea/route``): ``wp<i>_north``, ``wp<i>_east`` [m]."""
+    names = tuple(f"wp{i}_{axis}" for i in range(len(waypoints)) for axis in ("north", "east"))
+    return names, tuple(float(v) for w in waypoints for v in w)
+
+
+def read_route_joints(joints: dict[str, tuple[float, float]]) -> list[tuple[float, float]]:
+    """(north, east) waypoints [m] of a route JointState's joints (:func:`route_joints`), validated.
+
+    Raises
+    ------
+    InvalidMessage
+        Names other than ``wp0_north, wp0_east, wp1_north, ...`` in that order, fewer than 2 waypoints, or a
+        coordinate beyond +/-``MAX_WAYPOINT_M``.
+    """
+    n = len(joints) // 2
+    names, _ = route_joints([(0.0, 0.0)] * n)
+    if n < 2 or tuple(joints) != names:
+        raise InvalidMessage(f"route joints must be {', '.join(route_joints([(0.0, 0.0)] * 2)[0])}, ... (2 or more waypoints), "
+                             f"found {short(list(joints))}")
+    values = [joints[name][0] for name in names]
+    if any(abs(v) > MAX_WAYPOINT_M for v in values):
+        raise InvalidMessage(f"route waypoints must be within +/-{MAX_WAYPOINT_M:g} m, found {short(values)}")
+    return list(zip(values[0::2], values[1::2]))

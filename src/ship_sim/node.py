@@ -110,6 +110,7 @@ class PlantNode:
                              qos=deep(controller.command))
         rosenv.subscribe(self.node, T.SET_COURSE, self._on_set_course, raw=True, qos=deep(T.SET_COURSE))
         rosenv.subscribe(self.node, T.COURSE_SETPOINT, self._on_setpoint, raw=True, qos=deep(T.COURSE_SETPOINT))
+        rosenv.subscribe(self.node, T.NMEA_ORDER, self._on_nmea_order, raw=True, qos=deep(T.NMEA_ORDER))
         self.watch = rosenv.GraphWatch(self.node, self.protocol.panel, run.controllers)
         self.info = info
         self._new_vessel: Optional[Vessel] = None  # a sea a parameter asked for, for the next step
@@ -221,6 +222,18 @@ class PlantNode:
             self._do(self.protocol.reject(T.COURSE_SETPOINT.name, "order", str(exc), what="course setpoint on "))
             return
         self._do(self.protocol.setpoint(course))
+
+    def _on_nmea_order(self, data: bytes) -> None:
+        """The NMEA gateway's order (signed): the course in force, as a user's setpoint."""
+        try:
+            ns, course = self.conv.parse_course(data, self.key, T.NMEA_ORDER.name)
+        except self.conv.Unauthenticated as exc:
+            self._do(self.protocol.reject(T.NMEA_ORDER.name, "unauthenticated", str(exc), alarm=AlarmName.FOREIGN_INPUT, what="order on "))
+            return
+        except self.conv.InvalidMessage as exc:
+            self._do(self.protocol.reject(T.NMEA_ORDER.name, "malformed", str(exc), what="order on "))
+            return
+        self._do(self.protocol.nmea_order(course, ns))
 
     def _on_set_course(self, data: bytes) -> None:
         """The autopilot's announcement (signed): in lockstep, the acknowledgement of the officer's order."""
