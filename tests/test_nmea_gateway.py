@@ -337,7 +337,7 @@ def test_the_console_takes_an_nmea_order_as_a_setpoint_and_refuses_a_replay():
     p = PlantProtocol(PlantRun(lockstep=False), 0.1, ("rudder",), {"autopilot": ("rudder",)}, now=0.0)
     assert p.nmea_order(1.0, 5 * NS) == [SendOrder(1.0, 0)]
     refused = p.nmea_order(2.0, 4 * NS)  # stamped before the last one taken: a past order sent again
-    assert "before that of the last NMEA order" in refused[0].text and p.course == 1.0
+    assert "before that of the last NMEA order" in refused[0].text and p.console.course == 1.0
     summary = p.summary(0.0)
     assert summary["orders"] == summary["orders_nmea"] == 1 and summary["rejected_by_reason"] == {"replay": 1}
 
