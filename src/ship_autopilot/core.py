@@ -26,13 +26,16 @@ state that failed validation) and returns what to publish. The rules (README, fa
   part on the heading order. The leg's course is announced at the start and at each wheel-over,
   stamped with that state's stamp. Any course order (whatever its value: the leg's course too), or
   an empty route, leaves track mode (heading mode on the course ordered, or held).
+- **Autotune** (:mod:`ship_autopilot.autotune`): while one runs it decides the rudder order (the
+  zigzag, then the PD with the old gains, then the blend to the new ones). A course order aborts it
+  during its steadying and zigzag; a route or a change of gains by hand aborts it at any time.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
@@ -40,6 +43,9 @@ from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, chec
 from ship_base.alarms import AlarmName, Level
 from ship_base.stamps import Timeline
 from ship_base.units import NS, wrap_to_pi
+
+if TYPE_CHECKING:
+    from ship_autopilot.autotune import Autotune
 
 ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in force before engaging (default)
 MAX_GAP = 60.0  # s of sim time between consecutive gyro states before a stamp is an outlier
@@ -145,6 +151,8 @@ class AutopilotCore:
         self.speed = speed
         self.track: Optional[TrackPilot] = None
         self._track_started = False  # the first state of a new route is still to come
+        self.autotune: Optional["Autotune"] = None  # set where the vessel can be autotuned (the node, scripts)
+        self._autotune_seen = (None, 0)  # (phase, version) of the autotune's status last put on the panel
         if gains is None:
             self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
 
@@ -177,6 +185,9 @@ class AutopilotCore:
         """
         if self.track is not None:
             self._leave_track(f"course {math.degrees(course):.1f} deg ordered")
+        if self.autotune is not None:
+            self.autotune.course_ordered(self.now_ns / NS, course)
+            self._autotune_panel()
         self.setpoint = course
         if self.heading is not None:
             self.sup.on_setpoint(float(wrap_to_pi(self.heading - course)))
@@ -206,6 +217,7 @@ class AutopilotCore:
             self.reject("route", str(exc))
             return Reply()
         self._clear_track_alarms("new route")
+        self.abort_autotune("a route was given")
         self.track = TrackPilot(route, params, self.config.track_limits, panel=self.panel)
         self._track_started = True
         return Reply()
@@ -238,11 +250,12 @@ class AutopilotCore:
         self.sup.on_rejected(self.now_ns / NS, what, reason)
 
     # ---- gyro ----------------------------------------------------------------------------
-    def state(self, stamp_ns: int, heading: float, rate: float, nav: Optional[Nav] = None) -> Reply:
+    def state(self, stamp_ns: int, heading: float, rate: float, nav: Optional[Nav] = None, rudder: float = math.nan) -> Reply:
         """A valid gyro state (heading [rad], rate [rad/s]) stamped ``stamp_ns``: the command that answers it.
 
         ``nav``: the state's position and velocity over ground; track mode steers by it (a state
-        without it holds the last course setpoint).
+        without it holds the last course setpoint). ``rudder``: the steering angle [rad], which an
+        autotune records.
         """
         verdict = self.timeline.check(stamp_ns)
         if not verdict.accepted:
@@ -258,14 +271,18 @@ class AutopilotCore:
             announce, cross_track = self._guide(now, nav)
         if self.setpoint is None:
             announce = self.set_course(heading % (2 * math.pi), stamp_ns).announce  # engage on the present heading
-        self.sup.on_valid_state(now, float(wrap_to_pi(heading - self.setpoint)))
+        zigzag = self.autotune is not None and self.autotune.zigzagging  # off heading on purpose: no off-heading alarm
+        self.sup.on_valid_state(now, 0.0 if zigzag else float(wrap_to_pi(heading - self.setpoint)))
         if self.reference is None:
             self.reference = CourseReference(heading)
         if self.gains is None:
             command = 0.0
         else:
+            reference = self.reference
             command, self.reference = autopilot_command(heading, rate, self.setpoint, self.reference, self.gains, self.limit,
                                                         self.config.turn_rate, self.dt)
+            if self.autotune is not None and self.autotune.active:
+                command = self._autotune_order(now, heading, rate, rudder, reference)
         self.last_command = command
         self._tick(now)
         return Reply(command=command, stamp_ns=stamp_ns, announce=announce, announce_ns=stamp_ns, cross_track=cross_track)
@@ -293,7 +310,12 @@ class AutopilotCore:
         return Reply(command=command, stamp_ns=stamp_ns)
 
     def reconfigure(self, gains: Optional[PDGains], config: AutopilotConfig) -> None:
-        """New gains and settings, in force from the next state (the course reference keeps its state)."""
+        """New gains and settings, in force from the next state (the course reference keeps its state).
+
+        Gains other than those in force abort a running autotune: the officer has taken over.
+        """
+        if gains != self.gains:
+            self.abort_autotune("gains set by hand")
         self.gains = gains
         self.config = config
         self.sup.config = config
@@ -318,3 +340,50 @@ class AutopilotCore:
         if self._resync_at is not None and now - self._resync_at >= self.config.rejected_clear:
             self.panel.clear(AlarmName.TIME_JUMP, f"gyro time steady for {self.config.rejected_clear:g} s")
             self._resync_at = None
+
+    # ---- autotune --------------------------------------------------------------------------
+    def start_autotune(self) -> Optional[str]:
+        """Order an autotune about the course in force: None once it runs (or already ran), else why not."""
+        if self.autotune is None:
+            return "this vessel has no model the autotune can tune (the ore carrier's Nomoto model)"
+        if self.autotune.active:
+            return None
+        if self.gains is None:
+            return "no valid gains to start from"
+        if self.track is not None:
+            return "track mode: order a course first (the zigzag is sailed about a course in force)"
+        if self.setpoint is None or self.heading is None:
+            return "not engaged yet: no course in force"
+        self.autotune.start(self.now_ns / NS, self.setpoint, self.gains)
+        self._autotune_panel()
+        return None
+
+    def abort_autotune(self, why: str) -> None:
+        """Stop a running autotune: the gains in force stay (the old ones, unless it has switched)."""
+        if self.autotune is not None and self.autotune.active:
+            self.autotune.abort(self.now_ns / NS, why)
+            self._autotune_panel()
+
+    def _autotune_order(self, now: float, heading: float, rate: float, rudder: float, reference: CourseReference) -> float:
+        """The autotune's rudder order for this state; at the end of its switch, its gains become the core's."""
+
+        def pd(gains: PDGains) -> float:  # this state's PD order with other gains (the reference as it stood)
+            return autopilot_command(heading, rate, self.setpoint, reference, gains, self.limit, self.config.turn_rate, self.dt)[0]
+
+        order = self.autotune.state(now, heading, rate, rudder, pd)
+        if order.gains is not None:
+            self.gains = order.gains
+        self._autotune_panel()
+        return order.command
+
+    def _autotune_panel(self) -> None:
+        """The autotune on ``/diagnostics``: WARN while it runs (announced at each new phase), OK with the outcome at its end."""
+        status = self.autotune.status
+        if (status.phase, status.version) == self._autotune_seen:
+            return
+        new_phase = status.phase != self._autotune_seen[0]
+        self._autotune_seen = (status.phase, status.version)
+        if self.autotune.active:
+            self.panel.raise_(AlarmName.AUTOTUNE, status.detail, Level.WARN, announce=new_phase, phase=status.phase.value)
+        elif status.result is not None:
+            self.panel.clear(AlarmName.AUTOTUNE, status.detail)

@@ -38,6 +38,7 @@ class AlarmName:
     FOREIGN_PUBLISHER = "foreign_publisher"  # a node outside the graph, or a second graph, publishes a machine topic
     FOREIGN_INPUT = "foreign_input"  # a message of another graph (its frame_id) was refused
     DESIGN_FAILED = "design_failed"  # a redesign asked for at run time failed; the gain in service stays
+    AUTOTUNE = "autotune"  # an autotune runs (WARN: the autopilot sails a zigzag, then tunes); its end clears it with the outcome
 
 
 @dataclass(frozen=True)
@@ -69,12 +70,14 @@ class AlarmPanel:
     _last_sent: float = -float("inf")
     raised_count: dict[str, int] = field(default_factory=dict)
 
-    def raise_(self, name: str, message: str, level: Level = Level.WARN, **values: object) -> None:
-        """Make ``name`` active (or update its text); announced at the next :meth:`due` if new or changed in level."""
+    def raise_(self, name: str, message: str, level: Level = Level.WARN, announce: bool = False, **values: object) -> None:
+        """Make ``name`` active (or update its text); announced at the next :meth:`due` if new, changed in level, or ``announce``."""
         alarm = Alarm(f"{self.node}/{name}", level, message, tuple((k, str(v)) for k, v in values.items()))
         old = self.active.get(name)
         self.active[name] = alarm
-        if old is None or old.level != level:
+        if announce and old is not None and old.level == level:
+            self._pending.append(alarm)
+        elif old is None or old.level != level:
             self.raised_count[name] = self.raised_count.get(name, 0) + 1
             self._pending.append(alarm)
 
