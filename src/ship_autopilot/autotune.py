@@ -550,6 +550,25 @@ class Autotune:
         self._enter(phase, self.result.headline())
 
 
+#: Overshoot read as none when judging a course change [rad]: paper 1's ``Mp <= 0`` (eq. 7) at a hundredth of a degree,
+#: a tenth of a gyro display's resolution. Gains tuned on an identified model sit on the tuner's overshoot boundary
+#: (1e-6 deg, :data:`ship_autopilot.tuning.OVERSHOOT_ZERO`), so on the ship itself they pass it by some 1e-4 deg.
+OVERSHOOT_RESOLUTION = 0.01 * DEG
+
+
+def constraints_met(vessel, metrics, change: float) -> dict:
+    """Paper 1's constraints (eqs. 7-9) on one course change's metrics: ``{name: met}``.
+
+    ``overshoot``: at most :data:`OVERSHOOT_RESOLUTION`; ``rise`` and ``settling``: within the
+    limits of :func:`ship_autopilot.tuning.time_limits` (100 s and 240 s up to 30 deg).
+    """
+    from ship_autopilot.tuning import time_limits
+
+    rise, settle = time_limits(vessel, np.array([change]))
+    return {"overshoot": bool(metrics.overshoot <= OVERSHOOT_RESOLUTION), "rise": bool(metrics.rise_time <= rise[0]),
+            "settling": bool(metrics.settling_time <= settle[0])}
+
+
 # ---- a ROS-free sea trial: the autopilot's core with its autotune, the plant's vessel in a loop ------------------
 
 @dataclass(frozen=True)
