@@ -33,3 +33,13 @@ def test_the_cross_track_error_is_shown_while_the_autopilot_sends_it():
     assert "xte    -12 m" in board.line()
     board.state(12_500_000_000, {"yaw": (0.0, 0.0), "rudder": (0.0, 0.0)})
     assert "xte" not in board.line()  # none for 2.5 s of sim time: back in heading mode
+
+
+def test_the_autotune_is_shown_while_it_runs_and_how_it_ended_after():
+    board = StatusBoard("rudder")
+    board.state(10_000_000_000, {"yaw": (0.0, 0.0), "rudder": (0.0, 0.0)})
+    assert "autotune" not in board.line()  # never ordered
+    board.diagnostics([("autopilot/autotune", int(Level.WARN), "zigzag 10/10: 1 of 3 reversals")])
+    assert "autotune: zigzag 10/10: 1 of 3 reversals" in board.line() and board.line().endswith("alarms: autopilot/autotune (WARN)")
+    board.diagnostics([("autopilot/autotune", int(Level.OK), "done: kp 11.02, kd 510.6 s")])
+    assert "autotune: done: kp 11.02, kd 510.6 s" in board.line() and board.line().endswith("alarms: none")

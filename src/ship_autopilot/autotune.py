@@ -297,7 +297,8 @@ class AutotuneResult:
         ``DONE``, ``REFUSED`` or ``ABORTED``.
     reason : str
         Refused: the refusal's reason (``too_short``, ``saturated``, ``too_noisy``, ``unstable``,
-        ``not_tunable``, ``infeasible``, ``failed``); aborted: why; done: empty.
+        ``not_tunable``, ``infeasible``, ``incomplete``: states missing from the record, ``failed``);
+        aborted: why; done: empty.
     message : str
         For a human.
     old_gains : PDGains
@@ -481,20 +482,25 @@ class Autotune:
     def _zigzag(self, t: float, heading: float, rate: float, rudder: float, pd) -> float:
         law = self._law
         command = law.command(t, heading)
-        self._rows.append((heading, rate, rudder))
+        self._rows.append((t, heading, rate, rudder))
         self._enter(Phase.ZIGZAG, self._zigzag_detail())
         if law.done and self._end is None:
             first, last = law.reversal_times[0], law.reversal_times[-1]
             self._end = last + self.settings.settle * (last - first) / max(law.spec.reversals - 1, 1)
         if self._end is not None and t >= self._end - 1e-9:
             self._submit(t)
-            return pd(self.old)
+            return pd(self.old)  # the zigzag's last state: the old gains steer back (also if the record was refused)
         return command
 
     def _submit(self, t: float) -> None:
         rows = np.array(self._rows)
         self._rows = []
-        record = ManoeuvreRecord(self.dt, rows[:, 0], rows[:, 1], rows[:, 2])
+        missed = int(np.sum(np.round(np.diff(rows[:, 0]) / self.dt) - 1))
+        if missed or not np.all(np.isfinite(rows[:, 3])):  # the fit takes one sample per control period, each with its rudder angle
+            why = f"{missed} states missing from the zigzag's record" if missed else "states without the rudder angle"
+            self._end_with(Phase.REFUSED, "incomplete", why, t)
+            return
+        record = ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3])
         self._enter(Phase.IDENTIFYING, f"identifying Nomoto's model from {len(rows)} samples")
         if self.executor is None:
             self._future = Future()

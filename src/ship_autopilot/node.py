@@ -11,6 +11,11 @@ commands and announcements carry the tag.
 Track mode: a route from the scenario (at the graph's start) or on ``/bridge/route`` (``nav_msgs/Path``
 in ``odom_ned``) puts the core on track control; the state's ``north``/``east`` joints are its
 position. A restarted autopilot comes up in heading mode on the course in force, as a real one does.
+
+Autotune (:mod:`ship_autopilot.autotune`, the ore carrier): ``ros2 param set /autopilot autotune.run true``
+orders one, ``false`` aborts it; the core decides. Its phase, where it is and its result are reported in
+``autotune.phase``, ``autotune.detail`` and ``autotune.result`` (``ros2 param get``; a set is refused), on
+``/diagnostics`` (``autopilot/autotune``) and so on the status line; the new gains in ``gains.kp``, ``gains.kd_s``.
 """
 
 from __future__ import annotations
@@ -48,8 +53,16 @@ PARAMS = (
     params.Param("gyro_timeout_s", "sim time without a valid gyro state before the alarm and midships [s]", within=AutopilotConfig),
 )
 
+#: Sim seconds between two reports of an autotune's progress within one phase.
+REPORT_PERIOD = 10.0
+#: The autotune's parameters: the order (``run``: true starts, false aborts), the next one's zigzag, and what it reports.
+AUTOTUNE_RUN, AUTOTUNE_REVERSALS = "autotune.run", "autotune.reversals"
+AUTOTUNE_REPORTS = {"autotune.phase": "where the autotune is: idle, steadying, zigzag, identifying, tuning, switching, done, refused, aborted",
+                    "autotune.detail": "what the autotune is doing, or how it ended", "autotune.result": "the last autotune's result"}
+
 #: What the autopilot only reports (read-only, declared by :meth:`AutopilotNode.__init__`; a parameters file's are ignored).
-INFO_PARAMS = ("steering_joint", "graph_id")
+#: An autotune is ordered while the ship sails, never from a file.
+INFO_PARAMS = ("steering_joint", "graph_id", AUTOTUNE_RUN, AUTOTUNE_REVERSALS, *AUTOTUNE_REPORTS)
 
 
 class AutopilotNode:
@@ -111,6 +124,7 @@ class AutopilotNode:
             params.declare(self.node, self.params)
             params.declare_info(self.node, "steering_joint", steering_joint, "the actuator this autopilot commands")
             params.declare_info(self.node, "graph_id", graph_id, "this graph's identity (frame_id prefix)")
+            self._declare_autotune()
         self.wait_for = tuple(wait_for)
         self.wait_for_course = wait_for_course
         self._state_sub = None
@@ -208,13 +222,90 @@ class AutopilotNode:
             (north, north_dot), (east, east_dot) = joints["north"], joints["east"]
             if math.isfinite(north_dot) and math.isfinite(east_dot):
                 nav = Nav(north, east, north_dot, east_dot)
-        self._send(self.core.state(ns, heading, rate, nav))
+        rudder = joints.get(self.joint[0], (math.nan,))[0]
+        self._send(self.core.state(ns, heading, rate, nav, rudder=rudder))
+        self._report_autotune()
+
+    # ---- autotune: orders in, reports out (the core decides) ----------------------------------
+    def _declare_autotune(self) -> None:
+        from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
+
+        self._reporting = False
+        self._autotune_seen = (None, -math.inf)  # (phase, sim time) last reported
+        reversals = self.core.autotune.settings.reversals if self.core.autotune is not None else 0
+        self.node.declare_parameter(AUTOTUNE_RUN, False, ParameterDescriptor(
+            description="true: sail a zigzag about the course in force, identify, tune and switch to the new gains; false: abort "
+                        "(the old gains back)"), ignore_override=True)
+        self.node.declare_parameter(AUTOTUNE_REVERSALS, reversals, ParameterDescriptor(
+            description="rudder reversals of the next autotune's zigzag", integer_range=[IntegerRange(from_value=3, to_value=20, step=1)]),
+            ignore_override=True)
+        for name, text in AUTOTUNE_REPORTS.items():
+            self.node.declare_parameter(name, "", ParameterDescriptor(description=f"{text} (reported by the autopilot; a set is refused)"),
+                                        ignore_override=True)
+
+        def on_set(changes) -> SetParametersResult:
+            reason = None if self._reporting else self._autotune_order({c.name: c.value for c in changes})
+            return SetParametersResult(successful=reason is None, reason=reason or "")
+
+        self.node.add_on_set_parameters_callback(on_set)
+        self._report_autotune()
+
+    def _autotune_order(self, values: dict) -> Optional[str]:
+        """An outside set of the autotune's parameters: the reason it is refused, or None."""
+        import dataclasses
+
+        if any(name in values for name in AUTOTUNE_REPORTS):
+            return "reported by the autopilot: order an autotune with autotune.run"
+        if AUTOTUNE_REVERSALS in values:
+            if self.core.autotune is None or self.core.autotune.active:
+                return "no autotune on this vessel" if self.core.autotune is None else "an autotune is running: it keeps its zigzag"
+            self.core.autotune.settings = dataclasses.replace(self.core.autotune.settings, reversals=int(values[AUTOTUNE_REVERSALS]))
+        if AUTOTUNE_RUN in values:
+            run = values[AUTOTUNE_RUN]
+            if not isinstance(run, bool):
+                return f"{AUTOTUNE_RUN}: expected true or false, found {run!r}"
+            if not run:
+                self.core.abort_autotune("abort ordered (autotune.run false)")
+                return None
+            return self.core.start_autotune()
+        return None
+
+    def _report_autotune(self) -> None:
+        """The autotune's status into its parameters: at each new phase, and its progress within one at most every
+        :data:`REPORT_PERIOD` of sim time (each set is a /parameter_events message)."""
+        from rclpy.parameter import Parameter
+
+        tuner = self.core.autotune
+        if tuner is None:
+            return
+        from ship_autopilot.autotune import Phase
+
+        status, now = tuner.status, self.core.now_ns / NS
+        last_phase, last_t = self._autotune_seen
+        if status.phase == last_phase and (now - last_t < REPORT_PERIOD or self.node.get_parameter("autotune.detail").value == status.detail):
+            return
+        self._autotune_seen = (status.phase, now)
+        values = [Parameter("autotune.phase", value=status.phase.value), Parameter("autotune.detail", value=status.detail),
+                  Parameter(AUTOTUNE_RUN, value=tuner.active)]
+        if status.result is not None and not tuner.active:
+            values.append(Parameter("autotune.result", value=status.result.summary()))
+        if status.phase is Phase.DONE:  # the new gains, as ros2 param get shows them
+            gains = status.result.gains
+            values += [Parameter("gains.kp", value=float(gains.kp)), Parameter("gains.kd_s", value=float(gains.kd))]
+        self._reporting = True
+        try:
+            self.node.set_parameters(values)
+        finally:
+            self._reporting = False
+        if status.result is not None and not tuner.active:
+            self.log.info(f"autotune {status.result.summary()}")
 
     def stats(self) -> dict:
         """What the autopilot saw, for bringup's summary."""
         return {"rejected": self.core.rejected, "foreign_inputs": self.foreign, "alarms_raised": dict(self.core.panel.raised_count),
                 "parameters": self.params.values() if self.params else None,
-                "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary()}
+                "parameter_changes": self.params.changes if self.params else [], "cpu": self.cpu.summary(),
+                "autotune": self.core.autotune.result.summary() if self.core.autotune and self.core.autotune.result else None}
 
 
 
@@ -234,6 +325,19 @@ def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sam
     except ConfigError as exc:  # run, but hold midships and raise the alarm: the bridge must see it
         gains, problem = None, str(exc)
     return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait, speed), problem
+
+
+def autotune_for(info):
+    """The autotune of a vessel whose model the tuner takes (the ore carrier's), its worker a thread; else None."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ship_sim.ore_carrier import OreCarrierParams
+
+    if not isinstance(info.params, OreCarrierParams):
+        return None
+    from ship_autopilot.autotune import Autotune
+
+    return Autotune(info.params, sample_period=info.sample_period, executor=ThreadPoolExecutor(1, thread_name_prefix="autotune"))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -263,6 +367,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ConfigError(f"{args.run}: route: refused by the autopilot ({spec.scenario.autopilot} settings): "
                                   f"{core.panel.active[AlarmName.REJECTED_INPUT].message}")
         settings = settings_mapping(spec.scenario.gains, spec.scenario.autopilot)
+        core.autotune = autotune_for(info)
     except ConfigError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping
 
-from ship_base.alarms import Level
+from ship_base.alarms import AlarmName, Level
 
 
 @dataclass
@@ -31,6 +31,7 @@ class StatusBoard:
     cross_track: float = math.nan  # [m], + starboard: the autopilot's, while it follows a route
     cross_track_t: float = -math.inf  # sim time of the state it came after [s]
     alarms: dict[str, tuple[int, str]] = field(default_factory=dict)  # name -> (level, message), active only
+    autotune: str = ""  # the autopilot's autotune: where it is, or how it ended (its status message, any level)
 
     def state(self, ns: int, joints: Mapping[str, tuple[float, float]]) -> None:
         """A ``/ship/state`` of the graph's: stamp [ns] and ``{joint: (position, velocity)}`` [rad, rad/s]."""
@@ -48,13 +49,16 @@ class StatusBoard:
     def diagnostics(self, statuses: Iterable[tuple[str, int, str]]) -> None:
         """A ``/diagnostics`` of the graph's: ``[(alarm name, level, message)]``; level OK clears the alarm."""
         for name, level, message in statuses:
+            if name.endswith("/" + AlarmName.AUTOTUNE):
+                self.autotune = message
             if level == Level.OK:
                 self.alarms.pop(name, None)
             else:
                 self.alarms[name] = (level, message)
 
     def line(self) -> str:
-        """One line: sim time, heading, set course, steering, roll, fin, cross-track error (track mode) and the active alarms."""
+        """One line: sim time, heading, set course, steering, roll, fin, cross-track error (track mode), the autotune (once ordered)
+        and the active alarms."""
 
         def deg(joint: str, fmt: str = "+6.1f") -> str:
             value = self.joints.get(joint)
@@ -72,6 +76,8 @@ class StatusBoard:
             parts.append(f"fin {deg('fin')} deg")
         if self.t - self.cross_track_t <= 2.0:  # track mode: shown while the autopilot sends it
             parts.append(f"xte {self.cross_track:+6.0f} m")
+        if self.autotune:
+            parts.append(f"autotune: {self.autotune}")
         alarms = ", ".join(f"{name} ({Level(level).name})" for name, (level, _) in sorted(self.alarms.items()))
         parts.append(f"alarms: {alarms or 'none'}")
         return "  ".join(parts)
