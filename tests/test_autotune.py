@@ -338,3 +338,20 @@ def test_a_thread_worker_identifies_and_tunes_the_real_model():
     sea.until(lambda: not sea.core.autotune.active)
     assert sea.core.autotune.phase is Phase.DONE and sea.core.gains == tuned.gains != OLD
     assert tuned.fit.model.K == pytest.approx(LOADED.params.K, rel=0.01)
+
+
+def test_a_record_with_missing_states_is_refused():
+    sea = started(Sea(Autotune(LOADED.params, SHORT, DT, job=tuned_to(NEW))))
+    sea.until(lambda: sea.core.autotune.phase is Phase.ZIGZAG)
+    sea.k += 1  # a state the autopilot never saw (the plant steps on: a live reader held back past its queue)
+    sea.until(lambda: not sea.core.autotune.active)
+    result = sea.core.autotune.result
+    assert result.phase is Phase.REFUSED and result.reason == "incomplete" and "1 states missing" in result.message
+    assert sea.core.gains == OLD and not sea.core.autotune.job.records  # never fitted
+
+
+def test_the_nodes_reversals_range_is_the_settings():
+    from ship_autopilot.node import REVERSALS
+    from ship_base.config import bounds
+
+    assert bounds(AutotuneSettings, "reversals")[:2] == REVERSALS

@@ -57,6 +57,7 @@ PARAMS = (
 REPORT_PERIOD = 10.0
 #: The autotune's parameters: the order (``run``: true starts, false aborts), the next one's zigzag, and what it reports.
 AUTOTUNE_RUN, AUTOTUNE_REVERSALS = "autotune.run", "autotune.reversals"
+REVERSALS = (3, 20)  # the range of AutotuneSettings.reversals (its module, scipy's optimisers, is imported only where it runs)
 AUTOTUNE_REPORTS = {"autotune.phase": "where the autotune is: idle, steadying, zigzag, identifying, tuning, switching, done, refused, aborted",
                     "autotune.detail": "what the autotune is doing, or how it ended", "autotune.result": "the last autotune's result"}
 
@@ -232,12 +233,13 @@ class AutopilotNode:
 
         self._reporting = False
         self._autotune_seen = (None, -math.inf)  # (phase, sim time) last reported
-        reversals = self.core.autotune.settings.reversals if self.core.autotune is not None else 0
+        lo, hi = REVERSALS
+        reversals = self.core.autotune.settings.reversals if self.core.autotune is not None else lo
         self.node.declare_parameter(AUTOTUNE_RUN, False, ParameterDescriptor(
             description="true: sail a zigzag about the course in force, identify, tune and switch to the new gains; false: abort "
                         "(the old gains back)"), ignore_override=True)
         self.node.declare_parameter(AUTOTUNE_REVERSALS, reversals, ParameterDescriptor(
-            description="rudder reversals of the next autotune's zigzag", integer_range=[IntegerRange(from_value=3, to_value=20, step=1)]),
+            description="rudder reversals of the next autotune's zigzag", integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)]),
             ignore_override=True)
         for name, text in AUTOTUNE_REPORTS.items():
             self.node.declare_parameter(name, "", ParameterDescriptor(description=f"{text} (reported by the autopilot; a set is refused)"),
@@ -256,9 +258,11 @@ class AutopilotNode:
 
         if any(name in values for name in AUTOTUNE_REPORTS):
             return "reported by the autopilot: order an autotune with autotune.run"
+        if self.core.autotune is None and (AUTOTUNE_REVERSALS in values or values.get(AUTOTUNE_RUN) is True):
+            return self.core.start_autotune()  # the reason there is none
         if AUTOTUNE_REVERSALS in values:
-            if self.core.autotune is None or self.core.autotune.active:
-                return "no autotune on this vessel" if self.core.autotune is None else "an autotune is running: it keeps its zigzag"
+            if self.core.autotune.active:
+                return "an autotune is running: it keeps its zigzag"
             self.core.autotune.settings = dataclasses.replace(self.core.autotune.settings, reversals=int(values[AUTOTUNE_REVERSALS]))
         if AUTOTUNE_RUN in values:
             run = values[AUTOTUNE_RUN]
@@ -276,7 +280,7 @@ class AutopilotNode:
         from rclpy.parameter import Parameter
 
         tuner = self.core.autotune
-        if tuner is None:
+        if tuner is None or not self.node.has_parameter(AUTOTUNE_RUN):  # no autotune, or no parameters (tests)
             return
         from ship_autopilot.autotune import Phase
 
