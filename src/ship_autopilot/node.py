@@ -231,26 +231,30 @@ class AutopilotNode:
     def _declare_autotune(self) -> None:
         from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, SetParametersResult
 
+        tuner = self.core.autotune
         self._reporting = False
-        self._autotune_seen = (None, -math.inf)  # (phase, sim time) last reported
+        # declared with what they report now, and set again only on a change: a set at the start would put a
+        # /parameter_events message in the log or not, as discovery goes (a lockstep log repeats to the bit)
+        phase, detail = (tuner.status.phase.value, tuner.status.detail) if tuner is not None else ("idle", "no autotune on this vessel")
+        self._autotune_seen = (phase, -math.inf, detail)  # (phase, sim time, detail) last reported
         lo, hi = REVERSALS
-        reversals = self.core.autotune.settings.reversals if self.core.autotune is not None else lo
+        reversals = tuner.settings.reversals if tuner is not None else lo
         self.node.declare_parameter(AUTOTUNE_RUN, False, ParameterDescriptor(
             description="true: sail a zigzag about the course in force, identify, tune and switch to the new gains; false: abort "
                         "(the old gains back)"), ignore_override=True)
         self.node.declare_parameter(AUTOTUNE_REVERSALS, reversals, ParameterDescriptor(
             description="rudder reversals of the next autotune's zigzag", integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)]),
             ignore_override=True)
+        initial = {"autotune.phase": phase, "autotune.detail": detail, "autotune.result": ""}
         for name, text in AUTOTUNE_REPORTS.items():
-            self.node.declare_parameter(name, "", ParameterDescriptor(description=f"{text} (reported by the autopilot; a set is refused)"),
-                                        ignore_override=True)
+            self.node.declare_parameter(name, initial[name], ParameterDescriptor(description=f"{text} (reported by the autopilot; a set is "
+                                                                                               "refused)"), ignore_override=True)
 
         def on_set(changes) -> SetParametersResult:
             reason = None if self._reporting else self._autotune_order({c.name: c.value for c in changes})
             return SetParametersResult(successful=reason is None, reason=reason or "")
 
         self.node.add_on_set_parameters_callback(on_set)
-        self._report_autotune()
 
     def _autotune_order(self, values: dict) -> Optional[str]:
         """An outside set of the autotune's parameters: the reason it is refused, or None."""
@@ -285,10 +289,10 @@ class AutopilotNode:
         from ship_autopilot.autotune import Phase
 
         status, now = tuner.status, self.core.now_ns / NS
-        last_phase, last_t = self._autotune_seen
-        if status.phase == last_phase and (now - last_t < REPORT_PERIOD or self.node.get_parameter("autotune.detail").value == status.detail):
+        last_phase, last_t, last_detail = self._autotune_seen
+        if status.phase.value == last_phase and (now - last_t < REPORT_PERIOD or status.detail == last_detail):
             return
-        self._autotune_seen = (status.phase, now)
+        self._autotune_seen = (status.phase.value, now, status.detail)
         values = [Parameter("autotune.phase", value=status.phase.value), Parameter("autotune.detail", value=status.detail),
                   Parameter(AUTOTUNE_RUN, value=tuner.active)]
         if status.result is not None and not tuner.active:
