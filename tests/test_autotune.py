@@ -46,6 +46,17 @@ class HeldExecutor(Executor):
                 future.set_exception(exc)
 
 
+class Recording(ThreadPoolExecutor):
+    """A thread pool that keeps its futures, so that a test can wait for its worker (a condition, not a sleep)."""
+
+    futures: list
+
+    def submit(self, fn, *args, **kwargs):
+        future = super().submit(fn, *args, **kwargs)
+        self.futures = [*getattr(self, "futures", []), future]
+        return future
+
+
 def fake_fit(model: Nomoto) -> NomotoFit:
     return NomotoFit(model=model, se_K=0.0, se_T=0.0, se_offset=0.0, fit_rate=100.0, fit_heading=100.0, residual_rms=0.0, samples=1,
                      reversals=3)
@@ -203,19 +214,21 @@ def test_an_abort_puts_the_old_gains_back_at_once_and_stops_the_worker():
     sea.step()
     assert sea.core.autotune.phase is Phase.ABORTED and sea.core.autotune.result.reason == "abort ordered"
     assert sea.rows[-1][3] == sea.pd(OLD, len(sea.rows) - 1) and sea.core.gains == OLD
-    # a worker already running stops at its next generation
-    progress_seen = []
+    # a worker already running stops at its next generation (this one waits for the cancel, for at most a minute)
+    def waiting_job(record, known, settings, progress):
+        if progress.cancel.wait(60.0):
+            raise Cancelled()
+        return tuned_to(NEW)(record, known, settings, progress)
 
-    def slow_job(record, known, settings, progress):
-        progress_seen.append(progress)
-        progress.cancel.wait(30.0)
-        raise Cancelled()
-
-    with ThreadPoolExecutor(1) as pool:
-        sea = started(Sea(Autotune(LOADED.params, SHORT, DT, executor=pool, job=slow_job)))
+    with Recording(1) as pool:
+        sea = started(Sea(Autotune(LOADED.params, SHORT, DT, executor=pool, job=waiting_job)))
         sea.until(lambda: sea.core.autotune.phase is Phase.IDENTIFYING)
         sea.core.abort_autotune("abort ordered")
-        assert progress_seen[0].cancel.is_set() and sea.core.autotune.phase is Phase.ABORTED
+        assert sea.core.autotune.phase is Phase.ABORTED
+        with pytest.raises(Cancelled):
+            pool.futures[0].result(timeout=120)
+    sea.step()
+    assert sea.core.autotune.phase is Phase.ABORTED and sea.core.gains == OLD
 
 
 def test_a_course_order_aborts_the_zigzag_but_the_tuning_steers_the_new_course():
@@ -315,17 +328,6 @@ def test_on_the_loaded_ship_the_next_30_deg_change_costs_less_j_than_the_shipped
     assert all(constraints_met(LOADED, tuned.change, 30 * DEG).values()), tuned.change.as_dict_deg()
     assert tuned.change.energy_loss < shipped.change.energy_loss
     assert tuned.change.rise_time <= 100.0 and tuned.change.settling_time <= 240.0
-
-
-class Recording(ThreadPoolExecutor):
-    """A thread pool that keeps its futures, so that a test can wait for its worker (a condition, not a sleep)."""
-
-    futures: list
-
-    def submit(self, fn, *args, **kwargs):
-        future = super().submit(fn, *args, **kwargs)
-        self.futures = [*getattr(self, "futures", []), future]
-        return future
 
 
 def test_a_thread_worker_identifies_and_tunes_the_real_model():

@@ -73,13 +73,16 @@ def session(tmp_path_factory):
         out["set"]["reversals"] = bridge.set(T.AUTOPILOT, "autotune.reversals", 3)
         out["set"]["phase"] = bridge.set(T.AUTOPILOT, "autotune.phase", "done")  # reported only: refused
         out["set"]["run"] = bridge.set(T.AUTOPILOT, "autotune.run", True)
+        out["marks"] = [("started", time.monotonic() - wall, bridge.t)]
         out["ended"] = until_phase(bridge, ENDED, 3000.0, out["seen"])
+        out["marks"].append(("ended", time.monotonic() - wall, bridge.t))
         out["set"]["again"] = bridge.set(T.AUTOPILOT, "autotune.run", True)
         until_phase(bridge, ("zigzag",) + ENDED, 100.0, out["seen_again"])
         bridge.sail(10.0)
         out["set"]["abort"] = bridge.set(T.AUTOPILOT, "autotune.run", False)
         out["aborted"] = until_phase(bridge, ENDED, 10.0, out["seen_again"])
         bridge.sail(100.0)  # steered with the gains in force, and the status line's last words
+        out["marks"].append(("aborted", time.monotonic() - wall, bridge.t))
         out["result"] = graph.stop(timeout=60)
     out["wall_s"] = time.monotonic() - wall
     return out
@@ -174,7 +177,7 @@ def test_the_switch_was_bumpless(session):
 
 
 def test_the_session_cost(session):
-    print(f"autotune live session: {session['wall_s']:.1f} s wall at {RTF:g}x real time")  # shown with -s; pinned by nothing
+    print(f"autotune live session: {session['wall_s']:.1f} s wall at {RTF:g}x real time", session["marks"], session["ended"]["autotune.result"])
 
 
 def test_the_status_line_showed_the_autotune(session):

@@ -43,15 +43,17 @@ import time
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
 
-from ship_autopilot.identify import FitLimits, IdentificationRefused, ManoeuvreRecord, Nomoto, NomotoFit, identify_nomoto, poles, simulate_nomoto
 from ship_autopilot.pd import PDGains
 from ship_autopilot.zigzag import Zigzag, ZigzagSpec
 from ship_base.config import ConfigError, setting
 from ship_base.units import DEG, wrap_to_pi
+
+if TYPE_CHECKING:  # the identification (scipy's optimisers, a second to import) is imported where it runs
+    from ship_autopilot.identify import ManoeuvreRecord, Nomoto, NomotoFit
 
 
 class Phase(str, Enum):
@@ -148,6 +150,8 @@ def measured_disturbance(record: ManoeuvreRecord, model: Nomoto) -> Disturbance:
     The residual is the measured rate less the model's forced response and its free response
     (``sum c_i exp(-t / T_i)``, fitted by linear least squares, as the identification fits it).
     """
+    from ship_autopilot.identify import poles, simulate_nomoto
+
     r = np.asarray(record.yaw_rate, float)
     forced, _ = simulate_nomoto(record.dt, record.rudder, model)
     t = np.arange(len(r)) * record.dt
@@ -171,6 +175,7 @@ def tuning_params(known, model: Nomoto):
     IdentificationRefused
         ``not_tunable``: the model is not one of eq. 2 with positive time constants and ``T3 >= 0``.
     """
+    from ship_autopilot.identify import IdentificationRefused
     from ship_sim.ore_carrier import NomotoCoefficients
 
     ts = known.time_scale
@@ -256,6 +261,7 @@ def identify_and_tune(record: ManoeuvreRecord, known, settings: AutotuneSettings
     Cancelled
     """
     from ship_autopilot import tuning
+    from ship_autopilot.identify import FitLimits, IdentificationRefused, identify_nomoto
     from ship_sim.ore_carrier import OreCarrier, YawDisturbance
 
     t0 = time.perf_counter()
@@ -500,17 +506,22 @@ class Autotune:
             why = f"{missed} states missing from the zigzag's record" if missed else "states without the rudder angle"
             self._end_with(Phase.REFUSED, "incomplete", why, t)
             return
-        record = ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3])
         self._enter(Phase.IDENTIFYING, f"identifying Nomoto's model from {len(rows)} samples")
         if self.executor is None:
             self._future = Future()
             try:
-                self._future.set_result(self.job(record, self.known, self.settings, self._progress))
+                self._future.set_result(self._work(rows))
             except Exception as exc:  # noqa: BLE001 - handed to _poll, as an executor's future would
                 self._future.set_exception(exc)
         else:
-            self._future = self.executor.submit(self.job, record, self.known, self.settings, self._progress)
+            self._future = self.executor.submit(self._work, rows)
         self._poll(t)
+
+    def _work(self, rows: np.ndarray):
+        """In the worker: the record (the identification's module is imported here, not in the thread that steers), then the job."""
+        from ship_autopilot.identify import ManoeuvreRecord
+
+        return self.job(ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3]), self.known, self.settings, self._progress)
 
     def _poll(self, t: float) -> None:
         future = self._future
@@ -518,6 +529,8 @@ class Autotune:
             if self._progress.phase is Phase.TUNING:
                 self._enter(Phase.TUNING, f"tuning: generation {self._progress.generation} of {self.settings.generations}")
             return
+        from ship_autopilot.identify import IdentificationRefused  # imported by the worker by now
+
         try:
             self._tuned = future.result()
         except IdentificationRefused as exc:

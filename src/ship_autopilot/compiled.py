@@ -49,13 +49,17 @@ CACHED = True
 
 
 def _njit(fn: Callable) -> Callable:
-    """``numba.njit(cache=True)``, or without a cache where numba finds no writable cache location."""
+    """``numba.njit(cache=True)``, or without a cache where numba finds no writable cache location.
+
+    ``nogil``: a kernel releases the GIL, so a tuner in a worker thread (the autopilot's autotune) does not hold up
+    the thread that steers.
+    """
     global CACHED
     try:
-        return numba.njit(cache=True)(fn)
+        return numba.njit(cache=True, nogil=True)(fn)
     except RuntimeError:  # "cannot cache function ...: no locator available": compile per process instead
         CACHED = False
-        return numba.njit(cache=False)(fn)
+        return numba.njit(cache=False, nogil=True)(fn)
 
 
 class LoopConstants(NamedTuple):
