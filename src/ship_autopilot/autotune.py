@@ -405,7 +405,6 @@ class Autotune:
         self._tuned: Optional[Tuned] = None
         self._s = 0.0
         self._bump = 0.0
-        self._t = 0.0
 
     @property
     def active(self) -> bool:
@@ -437,7 +436,7 @@ class Autotune:
         """
         if self.active:
             raise RuntimeError(f"an autotune is already running ({self.phase.value})")
-        self.old, self.course, self._t = gains, course, t
+        self.old, self.course = gains, course
         self._law, self._rows, self._end, self._future, self._tuned = None, [], None, None, None
         self._progress = Progress()
         self._s, self._bump = 0.0, 0.0
@@ -461,7 +460,6 @@ class Autotune:
         ``pd(gains)`` is the PD order for this state with ``gains`` (the autopilot's law on its
         course in force, :func:`ship_autopilot.pd.autopilot_command`).
         """
-        self._t = t
         assert self.old is not None, "state() before start()"
         if self.phase is Phase.STEADYING:
             error = float(wrap_to_pi(heading - self.course))
@@ -510,18 +508,18 @@ class Autotune:
         if self.executor is None:
             self._future = Future()
             try:
-                self._future.set_result(self._work(rows))
+                self._future.set_result(self._work(rows, self._progress))
             except Exception as exc:  # noqa: BLE001 - handed to _poll, as an executor's future would
                 self._future.set_exception(exc)
         else:
-            self._future = self.executor.submit(self._work, rows)
+            self._future = self.executor.submit(self._work, rows, self._progress)
         self._poll(t)
 
-    def _work(self, rows: np.ndarray):
+    def _work(self, rows: np.ndarray, progress: Progress):
         """In the worker: the record (the identification's module is imported here, not in the thread that steers), then the job."""
         from ship_autopilot.identify import ManoeuvreRecord
 
-        return self.job(ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3]), self.known, self.settings, self._progress)
+        return self.job(ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3]), self.known, self.settings, progress)
 
     def _poll(self, t: float) -> None:
         future = self._future
