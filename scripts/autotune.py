@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     if result.tuned is not None:
         m = result.tuned.fit.model
         print(f"  identified: {result.tuned.fit.summary()}; error K {100 * (m.K / p.K - 1):+.2f} %, T {100 * (m.T / (p.T1 + p.T2 - p.T3) - 1):+.2f} %")
-    print(f"  sailed {tuned.t_change:.0f} s of sim time to the course change (ended at {result.t_done:.0f} s), {wall:.1f} s wall in all")
+    print(f"  sailed {tuned.t_change:.0f} s of sim time to the course change (ordered at {result.t_start:.1f} s, ended at {result.t_done:.0f} s), {wall:.1f} s wall in all")
     print(f"the next {args.change:g} deg course change (paper 1's limits: no overshoot, rise <= 100 s, settling <= 240 s; "
           f"overshoot read at 0.01 deg):")
     print(row(f"{args.gains} (in force)", vessel, sea_trial(vessel, load_gains(args.gains), change=change), change))

@@ -313,8 +313,8 @@ class AutotuneResult:
         What the worker found (done).
     bump : float
         Largest move of the rudder order the switch added at one state [rad] (done).
-    t_done : float
-        Sim time it ended [s].
+    t_start, t_done : float
+        Sim times it was ordered and ended [s].
     """
 
     phase: Phase
@@ -323,6 +323,7 @@ class AutotuneResult:
     old_gains: PDGains
     tuned: Optional[Tuned] = None
     bump: float = 0.0
+    t_start: float = math.nan
     t_done: float = math.nan
 
     @property
@@ -397,6 +398,7 @@ class Autotune:
         self.version = 0
         self.old: Optional[PDGains] = None
         self.course = 0.0
+        self.t_start = math.nan
         self._law: Optional[Zigzag] = None
         self._rows: list = []
         self._end: Optional[float] = None
@@ -436,7 +438,7 @@ class Autotune:
         """
         if self.active:
             raise RuntimeError(f"an autotune is already running ({self.phase.value})")
-        self.old, self.course = gains, course
+        self.old, self.course, self.t_start = gains, course, t
         self._law, self._rows, self._end, self._future, self._tuned = None, [], None, None, None
         self._progress = Progress()
         self._s, self._bump = 0.0, 0.0
@@ -563,7 +565,7 @@ class Autotune:
         return Order(command, gains=new)
 
     def _end_with(self, phase: Phase, reason: str, message: str, t: float) -> None:
-        self.result = AutotuneResult(phase, reason, message, self.old, self._tuned if phase is Phase.DONE else None, self._bump, t)
+        self.result = AutotuneResult(phase, reason, message, self.old, self._tuned if phase is Phase.DONE else None, self._bump, self.t_start, t)
         self._enter(phase, self.result.headline())
 
 
