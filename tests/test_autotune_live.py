@@ -77,14 +77,16 @@ def session(tmp_path_factory):
         out["ended"] = until_phase(bridge, ENDED, 3000.0, out["seen"])
         out["marks"].append(("ended", time.monotonic() - wall, bridge.t))
         out["set"]["again"] = bridge.set(T.AUTOPILOT, "autotune.run", True)
-        until_phase(bridge, ("zigzag",) + ENDED, 100.0, out["seen_again"])
+        until_phase(bridge, ("steadying", "zigzag"), 10.0, out["seen_again"])  # the new one reported (not the last one's end)
+        until_phase(bridge, ("zigzag",) + ENDED, 300.0, out["seen_again"])
         bridge.sail(10.0)
         out["set"]["abort"] = bridge.set(T.AUTOPILOT, "autotune.run", False)
         out["aborted"] = until_phase(bridge, ENDED, 10.0, out["seen_again"])
         bridge.sail(100.0)  # steered with the gains in force, and the status line's last words
         out["marks"].append(("aborted", time.monotonic() - wall, bridge.t))
         out["result"] = graph.stop(timeout=60)
-    out["wall_s"] = time.monotonic() - wall
+    # what the session costs (shown with -s): wall seconds and sim time at its marks
+    print(f"autotune live session: {time.monotonic() - wall:.1f} s wall at {RTF:g}x real time; marks (wall s, sim s): {out['marks']}")
     return out
 
 
@@ -174,10 +176,6 @@ def test_the_switch_was_bumpless(session):
     assert len(jumps) >= AutotuneSettings().blend_time / 0.1 and s_prev == 1.0
     assert max(jumps) <= AutotuneSettings().bump_tolerance * (1 + 1e-6), max(jumps)
     assert min(jumps) >= -1e-12
-
-
-def test_the_session_cost(session):
-    print(f"autotune live session: {session['wall_s']:.1f} s wall at {RTF:g}x real time", session["marks"], session["ended"]["autotune.result"])
 
 
 def test_the_status_line_showed_the_autotune(session):

@@ -291,6 +291,17 @@ def identify_and_tune(record: ManoeuvreRecord, known, settings: AutotuneSettings
     return Tuned(fit, disturbance, disturbed, PDGains(kp=result.kp, kd=result.kd), predicted, time.perf_counter() - t0)
 
 
+def _yield_to_the_steering(niceness: int = 10) -> None:
+    """Lower this worker thread's scheduling priority (Linux: a thread is a task with its own nice value), so that on a
+    loaded host the thread that steers is served first; elsewhere, or where it is refused, nothing changes."""
+    import os
+
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), niceness)
+    except (AttributeError, OSError):
+        pass
+
+
 # ---- the state machine -----------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -520,6 +531,9 @@ class Autotune:
     def _work(self, rows: np.ndarray, progress: Progress):
         """In the worker: the record (the identification's module is imported here, not in the thread that steers), then the job."""
         from ship_autopilot.identify import ManoeuvreRecord
+
+        if self.executor is not None:
+            _yield_to_the_steering()
 
         return self.job(ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3]), self.known, self.settings, progress)
 
