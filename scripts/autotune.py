@@ -23,10 +23,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from ship_autopilot.autotune import AutotuneSettings, constraints_met, sea_trial  # noqa: E402
+from ship_autopilot.retune import AutotuneSettings  # noqa: E402
+from ship_autopilot.sea_trial import constraints_met, sea_trial  # noqa: E402
 from ship_autopilot.pd import load_gains  # noqa: E402
 from ship_base.units import DEG  # noqa: E402
-from ship_sim.ore_carrier import YawDisturbance  # noqa: E402
+from ship_sim.yaw_disturbance import YawDisturbance  # noqa: E402
 from ship_sim.vessel import VesselContext, load_vessel  # noqa: E402
 
 

@@ -9,15 +9,16 @@ from concurrent.futures import Executor, Future, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from ship_autopilot.autotune import (Autotune, AutotuneSettings, Cancelled, Disturbance, Phase, Tuned, constraints_met, measured_disturbance,
-                                     sea_trial, tuning_params)
+from ship_autopilot.autotune import Autotune
+from ship_autopilot.retune import AutotuneSettings, Cancelled, Disturbance, Phase, Tuned, measured_disturbance, tuning_params
+from ship_autopilot.sea_trial import constraints_met, sea_trial
 from ship_autopilot.core import AutopilotCore
 from ship_autopilot.identify import IdentificationRefused, ManoeuvreRecord, Nomoto, NomotoFit, simulate_nomoto
 from ship_autopilot.pd import PDGains, load_gains
 from ship_base.alarms import AlarmName, Level
 from ship_base.config import ConfigError, load
 from ship_base.units import DEG, NS, wrap_to_pi
-from ship_sim.ore_carrier import YawDisturbance
+from ship_sim.yaw_disturbance import YawDisturbance
 from ship_sim.vessel import VesselContext, load_vessel
 
 LOADED = load_vessel("ore_carrier_loaded")

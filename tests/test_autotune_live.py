@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from live_session import Bridge, client_context
-from ship_autopilot.autotune import AutotuneSettings
+from ship_autopilot.retune import AutotuneSettings
 from ship_autopilot.pd import PDGains, load_gains
 from ship_base.units import DEG
 from ship_bridge.bag import read_messages

@@ -15,9 +15,9 @@ angle) answered with the rudder order, and :meth:`~Autotune.abort`. Its phases (
 3. **identifying**, **tuning**: in a worker (an ``Executor``; a thread in the node), Nomoto's
    second-order model is fitted to the record (:func:`ship_autopilot.identify.identify_nomoto`), made
    the ore carrier's model with the vessel's known length, speed, steering gear and energy-loss
-   coefficients (:func:`tuning_params`), with the yaw-rate disturbance measured from the fit's
+   coefficients (:func:`ship_autopilot.retune.tuning_params`), with the yaw-rate disturbance measured from the fit's
    residual where it is above :attr:`AutotuneSettings.disturbance_floor`
-   (:func:`measured_disturbance`), and paper 1's RCGA tunes the PD gains on it
+   (:func:`ship_autopilot.retune.measured_disturbance`), and paper 1's RCGA tunes the PD gains on it
    (:func:`ship_autopilot.tuning.tune`, eqs. 5-9). Meanwhile the old gains steer the course in force.
    A refused fit, a model the tuner cannot take, or gains that meet the constraints on no change of
    the model end the autotune **refused**: the old gains stay.
@@ -36,273 +36,23 @@ puts the old gains back at once. Everything the bridge shows is in :attr:`Autotu
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import threading
-import time
 from concurrent.futures import Executor, Future
-from dataclasses import dataclass, field
-from enum import Enum
-from typing import TYPE_CHECKING, Callable, Optional
+from dataclasses import dataclass
+from typing import Callable, Optional
 
 import numpy as np
 
 from ship_autopilot.pd import PDGains
-from ship_autopilot.zigzag import Zigzag, ZigzagSpec
-from ship_base.config import ConfigError, setting
-from ship_base.units import DEG, wrap_to_pi
-
-if TYPE_CHECKING:  # the identification (scipy's optimisers, a second to import) is imported where it runs
-    from ship_autopilot.identify import ManoeuvreRecord, Nomoto, NomotoFit
-
-
-class Phase(str, Enum):
-    """Where an autotune is (the value is what ``ros2 param get /autopilot autotune.phase`` shows)."""
-
-    IDLE = "idle"
-    STEADYING = "steadying"
-    ZIGZAG = "zigzag"
-    IDENTIFYING = "identifying"
-    TUNING = "tuning"
-    SWITCHING = "switching"
-    DONE = "done"
-    REFUSED = "refused"
-    ABORTED = "aborted"
-
+from ship_autopilot.retune import AutotuneSettings, Cancelled, Phase, Progress, Tuned, identify_and_tune, yield_to_the_steering
+from ship_autopilot.zigzag import Zigzag
+from ship_base.units import wrap_to_pi
 
 #: Phases in which the autotune decides the rudder order.
 ACTIVE = (Phase.STEADYING, Phase.ZIGZAG, Phase.IDENTIFYING, Phase.TUNING, Phase.SWITCHING)
 #: Phases about the course in force when the autotune was ordered (a new course order aborts them).
 ON_OLD_COURSE = (Phase.STEADYING, Phase.ZIGZAG)
 
-
-@dataclass(frozen=True)
-class AutotuneSettings:
-    """How an autotune sails, identifies, tunes and switches (SI inside; YAML keys in degrees and seconds).
-
-    Attributes
-    ----------
-    zigzag_rudder, zigzag_heading : float
-        ``a`` and ``b`` of the zigzag [rad] (10/10 by default, the standard's).
-    reversals : int
-        Rudder reversals (3 are the fewest the identification takes; 9 hold K and T within 15 % in
-        paper 1's disturbance).
-    settle : float
-        The record goes on for this fraction of a mean half-period after the last reversal.
-    steady_error, steady_rate : float
-        The zigzag starts once the heading error [rad] and the yaw rate [rad/s] are within these.
-    course_changes : tuple of float
-        Course changes the RCGA tunes for [rad] (paper 1's 30 deg).
-    time_margin : float
-        Taken off the rise and settling limits [s]: the identified model is not the ship.
-    population, generations, seed : int
-        The RCGA's (paper 1's 50, 100 generations; the seed of its generator).
-    disturbance_floor : float
-        Measured yaw-rate disturbance std [rad/s] below which the tuning model is calm.
-    blend_time : float
-        Shortest blend from the old to the new gains [s].
-    bump_tolerance : float
-        Largest move of the rudder order [rad] the switch may add at one state.
-    """
-
-    zigzag_rudder: float = setting("zigzag_rudder_deg", scale=DEG, lo=1.0, hi=35.0, expect="a zigzag rudder angle in deg", default=10.0 * DEG)
-    zigzag_heading: float = setting("zigzag_heading_deg", scale=DEG, lo=1.0, hi=45.0, expect="a zigzag heading change in deg", default=10.0 * DEG)
-    reversals: int = setting("reversals", lo=3, hi=20, expect="a number of rudder reversals", default=4)
-    settle: float = setting("settle", lo=0.0, hi=3.0, expect="a fraction of a half-period", default=1.0)
-    steady_error: float = setting("steady_error_deg", scale=DEG, lo=0.0, hi=10.0, lo_open=True, expect="a heading error in deg", default=1.0 * DEG)
-    steady_rate: float = setting("steady_rate_deg_s", scale=DEG, lo=0.0, hi=1.0, lo_open=True, expect="a yaw rate in deg/s", default=0.02 * DEG)
-    course_changes: tuple[float, ...] = setting("course_changes_deg", scale=DEG, lo=-179.0, hi=179.0, expect="course changes in deg",
-                                                default=(30.0 * DEG,))
-    time_margin: float = setting("time_margin_s", lo=0.0, hi=50.0, hi_open=True, expect="a margin in s", default=0.5)
-    population: int = setting("population", lo=4, hi=1000, expect="an RCGA population", default=50)
-    generations: int = setting("generations", lo=1, hi=10000, expect="a number of generations", default=100)
-    seed: int = setting("seed", lo=0, expect="a seed", default=0)
-    disturbance_floor: float = setting("disturbance_floor_deg_s", scale=DEG, lo=0.0, expect="a yaw-rate std in deg/s", default=0.002 * DEG)
-    blend_time: float = setting("blend_time_s", lo=0.0, hi=600.0, lo_open=True, expect="a time in s", default=30.0)
-    bump_tolerance: float = setting("bump_tolerance_deg", scale=DEG, lo=0.0, hi=5.0, lo_open=True, expect="a rudder angle in deg", default=0.05 * DEG)
-
-    @property
-    def zigzag(self) -> ZigzagSpec:
-        return ZigzagSpec(self.zigzag_rudder, self.zigzag_heading, reversals=self.reversals)
-
-
-# ---- the worker's job: identify, then tune (pure functions, no machine state) -------------------------------------
-
-@dataclass(frozen=True)
-class Disturbance:
-    """A yaw-rate disturbance measured from a fit's residual: first-order Gauss-Markov (paper 1's eq. 3 r_d).
-
-    Attributes
-    ----------
-    std : float
-        Standard deviation [rad/s].
-    correlation_time : float
-        From the residual's lag-one autocorrelation [s].
-    """
-
-    std: float
-    correlation_time: float
-
-
-def measured_disturbance(record: ManoeuvreRecord, model: Nomoto) -> Disturbance:
-    """The yaw-rate residual of ``model`` on ``record`` as a disturbance (std and correlation time).
-
-    The residual is the measured rate less the model's forced response and its free response
-    (``sum c_i exp(-t / T_i)``, fitted by linear least squares, as the identification fits it).
-    """
-    from ship_autopilot.identify import poles, simulate_nomoto
-
-    r = np.asarray(record.yaw_rate, float)
-    forced, _ = simulate_nomoto(record.dt, record.rudder, model)
-    t = np.arange(len(r)) * record.dt
-    basis = np.column_stack([np.exp(-t / T) for T in poles(model)])
-    c, *_ = np.linalg.lstsq(basis, r - forced, rcond=None)
-    e = r - forced - basis @ c
-    std = float(np.std(e))
-    rho = float(np.dot(e[1:], e[:-1]) / max(np.dot(e, e), 1e-300))
-    correlation = -record.dt / math.log(rho) if 0.0 < rho < 1.0 else record.dt
-    return Disturbance(std, correlation)
-
-
-def tuning_params(known, model: Nomoto):
-    """The ore carrier's parameters (:class:`ship_sim.ore_carrier.OreCarrierParams`) with ``model``'s K, T1, T2, T3.
-
-    ``known`` gives what a ship knows of itself: length and speed (the time scale L/U of the
-    non-dimensional coefficients), steering gear, energy-loss coefficients, control period.
-
-    Raises
-    ------
-    IdentificationRefused
-        ``not_tunable``: the model is not one of eq. 2 with positive time constants and ``T3 >= 0``.
-    """
-    from ship_autopilot.identify import IdentificationRefused
-    from ship_sim.ore_carrier import NomotoCoefficients
-
-    ts = known.time_scale
-    try:
-        nomoto = NomotoCoefficients(T1=model.T1 / ts, T2=model.T2 / ts, T3=model.T3 / ts, K=model.K * ts)
-        for f in dataclasses.fields(nomoto):
-            value = getattr(nomoto, f.name)
-            if not (value > 0.0 or (f.name == "T3" and value == 0.0)):
-                raise ConfigError(f"{f.name}' = {value:.4g}")
-        return dataclasses.replace(known, nomoto=nomoto)
-    except ConfigError as exc:
-        raise IdentificationRefused("not_tunable", f"the identified model is not one the tuner takes (eq. 2 with positive "
-                                    f"time constants, T3 >= 0, T2 < T1): {exc}") from None
-
-
-class Cancelled(Exception):
-    """The autotune was aborted while its worker ran."""
-
-
-@dataclass
-class Progress:
-    """What the worker has got to, read by the machine between states (plain attributes: one writer, one reader).
-
-    Attributes
-    ----------
-    phase : Phase
-        ``IDENTIFYING`` or ``TUNING``.
-    generation : int
-        RCGA generations done.
-    cancel : threading.Event
-        Set by an abort: the worker stops at its next generation.
-    """
-
-    phase: Phase = Phase.IDENTIFYING
-    generation: int = 0
-    cancel: threading.Event = field(default_factory=threading.Event)
-
-
-@dataclass(frozen=True)
-class Tuned:
-    """What the worker found.
-
-    Attributes
-    ----------
-    fit : NomotoFit
-    disturbance : Disturbance
-        Measured from the residual.
-    disturbed : bool
-        The tuning model took it (its std above the floor).
-    gains : PDGains
-    predicted : dict
-        Per course change of the tuning [deg]: overshoot [deg], rise and settling time [s] and J
-        on the identified model.
-    wall : float
-        Wall seconds of identification and tuning.
-    """
-
-    fit: NomotoFit
-    disturbance: Disturbance
-    disturbed: bool
-    gains: PDGains
-    predicted: dict
-    wall: float
-
-
-def identify_and_tune(record: ManoeuvreRecord, known, settings: AutotuneSettings, progress: Progress) -> Tuned:
-    """The worker's job: Nomoto identified from ``record``, then the RCGA of paper 1 on it.
-
-    Parameters
-    ----------
-    record : ManoeuvreRecord
-        The zigzag's record.
-    known : OreCarrierParams
-        The vessel's known parameters (see :func:`tuning_params`).
-    settings : AutotuneSettings
-    progress : Progress
-
-    Raises
-    ------
-    IdentificationRefused
-        The fit is refused (``too_short``, ``saturated``, ``too_noisy``, ``unstable``), the model is
-        ``not_tunable``, or no gains meet the constraints on it (``infeasible``).
-    Cancelled
-    """
-    from ship_autopilot import tuning
-    from ship_autopilot.identify import FitLimits, IdentificationRefused, identify_nomoto
-    from ship_sim.ore_carrier import OreCarrier, YawDisturbance
-
-    t0 = time.perf_counter()
-    fit = identify_nomoto(record, order=2, limits=FitLimits(rudder_limit=known.steering.angle_limit))
-    params = tuning_params(known, fit.model)
-    disturbance = measured_disturbance(record, fit.model)
-    disturbed = disturbance.std >= settings.disturbance_floor and disturbance.std > 0.0
-    realised = YawDisturbance(std=disturbance.std, correlation_time=disturbance.correlation_time).realise(settings.seed) if disturbed else None
-    problem = tuning.TuningProblem(OreCarrier(params=params, disturbance=realised), tuple(settings.course_changes), time_margin=settings.time_margin)
-    if progress.cancel.is_set():
-        raise Cancelled()
-    progress.phase = Phase.TUNING
-
-    def generation_done(g: int, best: float) -> None:
-        progress.generation = g
-        if progress.cancel.is_set():
-            raise Cancelled()
-
-    result = tuning.tune(problem, np.random.default_rng(settings.seed), "improved", settings.population, settings.generations, generation_done)
-    ev = result.evaluation
-    if not bool(ev.feasible()[0]):
-        raise IdentificationRefused("infeasible", f"no gains found that meet paper 1's constraints on the identified model "
-                                    f"(best kp {result.kp:.3g}, kd {result.kd:.3g} s, F {result.F:.4g})")
-    predicted = {f"{math.degrees(c):g}": {"overshoot_deg": math.degrees(ev.overshoot[i, 0]), "rise_time_s": float(ev.rise_time[i, 0]),
-                                          "settling_time_s": float(ev.settling_time[i, 0]), "J": float(ev.energy_loss[i, 0])}
-                 for i, c in enumerate(ev.changes)}
-    return Tuned(fit, disturbance, disturbed, PDGains(kp=result.kp, kd=result.kd), predicted, time.perf_counter() - t0)
-
-
-def _yield_to_the_steering(niceness: int = 10) -> None:
-    """Lower this worker thread's scheduling priority (Linux: a thread is a task with its own nice value), so that on a
-    loaded host the thread that steers is served first; elsewhere, or where it is refused, nothing changes."""
-    import os
-
-    try:
-        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), niceness)
-    except (AttributeError, OSError):
-        pass
-
-
-# ---- the state machine -----------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class AutotuneResult:
@@ -533,7 +283,7 @@ class Autotune:
         from ship_autopilot.identify import ManoeuvreRecord
 
         if self.executor is not None:
-            _yield_to_the_steering()
+            yield_to_the_steering()
 
         return self.job(ManoeuvreRecord(self.dt, rows[:, 1], rows[:, 2], rows[:, 3]), self.known, self.settings, progress)
 
@@ -581,104 +331,3 @@ class Autotune:
     def _end_with(self, phase: Phase, reason: str, message: str, t: float) -> None:
         self.result = AutotuneResult(phase, reason, message, self.old, self._tuned if phase is Phase.DONE else None, self._bump, self.t_start, t)
         self._enter(phase, self.result.headline())
-
-
-#: Overshoot read as none when judging a course change [rad]: paper 1's ``Mp <= 0`` (eq. 7) at a hundredth of a degree,
-#: a tenth of a gyro display's resolution. Gains tuned on an identified model sit on the tuner's overshoot boundary
-#: (1e-6 deg, :data:`ship_autopilot.tuning.OVERSHOOT_ZERO`), so on the ship itself they pass it by some 1e-4 deg.
-OVERSHOOT_RESOLUTION = 0.01 * DEG
-
-
-def constraints_met(vessel, metrics, change: float) -> dict:
-    """Paper 1's constraints (eqs. 7-9) on one course change's metrics: ``{name: met}``.
-
-    ``overshoot``: at most :data:`OVERSHOOT_RESOLUTION`; ``rise`` and ``settling``: within the
-    limits of :func:`ship_autopilot.tuning.time_limits` (100 s and 240 s up to 30 deg).
-    """
-    from ship_autopilot.tuning import time_limits
-
-    rise, settle = time_limits(vessel, np.array([change]))
-    return {"overshoot": bool(metrics.overshoot <= OVERSHOOT_RESOLUTION), "rise": bool(metrics.rise_time <= rise[0]),
-            "settling": bool(metrics.settling_time <= settle[0])}
-
-
-# ---- a ROS-free sea trial: the autopilot's core with its autotune, the plant's vessel in a loop ------------------
-
-@dataclass(frozen=True)
-class Trial:
-    """A sailed trial: the record at the control period, the autotune's outcome, and the course change after it.
-
-    Attributes
-    ----------
-    t, heading, yaw_rate, rudder, order : ndarray
-        Sim time [s], heading [rad] (unwrapped), yaw rate [rad/s], rudder angle and order [rad].
-    result : AutotuneResult or None
-        None: no autotune was sailed.
-    t_change : float
-        Sim time of the course change [s].
-    change : StepMetrics
-        Paper 1's metrics of the change (:func:`ship_autopilot.metrics.step_metrics`) over ``window``.
-    gains : PDGains
-        The gains that steered the change.
-    """
-
-    t: np.ndarray
-    heading: np.ndarray
-    yaw_rate: np.ndarray
-    rudder: np.ndarray
-    order: np.ndarray
-    result: Optional[AutotuneResult]
-    t_change: float
-    change: object
-    gains: PDGains
-
-
-def sea_trial(vessel, gains: PDGains, settings: Optional[AutotuneSettings] = None, change: float = 30.0 * DEG, window: float = 400.0,
-              steady: float = 0.05 * DEG, t_max: float = 20000.0) -> Trial:
-    """Sail ``vessel`` (an :class:`ship_sim.ore_carrier.OreCarrier`) with the autopilot's core from rest on course 0.
-
-    With ``settings`` an autotune is ordered at t = 0; once it has ended and the heading error is
-    within ``steady`` [rad] (and the yaw rate within ``steady`` per 100 s), the course ``change``
-    [rad] is ordered and sailed for ``window`` [s] (the tuner's step-response length). Without, the
-    change is ordered at t = 0: the shipped gains' response from rest, as the tuner measures it.
-    The worker runs inside the state that ends the zigzag, so the trial is deterministic.
-    """
-    from ship_autopilot.core import AutopilotCore
-    from ship_autopilot.metrics import step_metrics
-    from ship_base.units import NS
-
-    dt = vessel.sample_period
-    i_yaw, i_steer = vessel.joint_names.index("yaw"), vessel.joint_names.index(vessel.steering_joint)
-    core = AutopilotCore(gains, vessel.steering_limit, sample_period=dt)
-    core.set_course(0.0, 0)
-    if settings is not None:
-        core.autotune = Autotune(vessel.params, settings, dt)
-    x = vessel.initial_state(0.0)
-    n = int(round(t_max / dt))
-    rows = np.empty((n + 1, 5))
-    t_change, k_end = (0.0, int(round(window / dt))) if settings is None else (math.nan, n)
-    for k in range(n + 1):
-        t = k * dt
-        position, velocity = vessel.joint_state(t, x)
-        heading, rate, rudder = float(position[i_yaw]), float(velocity[i_yaw]), float(position[i_steer])
-        if k == 0 and settings is None:
-            core.set_course(change % (2 * math.pi), 0)
-        if k == 1 and settings is not None:  # once engaged: the first state gave the core its heading
-            reason = core.start_autotune()
-            if reason:
-                raise ValueError(f"autotune refused: {reason}")
-        reply = core.state(k * int(round(dt * NS)), heading, rate, rudder=rudder)
-        rows[k] = (t, heading, rate, rudder, reply.command)
-        if (math.isnan(t_change) and k > 1 and not core.autotune.active and abs(wrap_to_pi(heading)) <= steady and abs(rate) <= steady / 100.0):
-            t_change, k_end = t + dt, min(n, k + 1 + int(round(window / dt)))
-            core.set_course(change % (2 * math.pi), int(round(t_change * NS)))
-        if k >= k_end:
-            break
-        x = vessel.step(t, x, (reply.command,))
-    if math.isnan(t_change):
-        raise RuntimeError(f"the trial did not reach its course change in {t_max:g} s")
-    t, psi, r, delta, order = rows[: k + 1].T
-    psi = np.unwrap(psi)
-    metrics = step_metrics(t, psi, r, delta, 0.0, change, t_change, vessel.time_scale, vessel.energy_loss)
-    result = core.autotune.result if core.autotune is not None else None
-    return Trial(t, psi, r, delta, order, result, t_change, metrics, core.gains)

@@ -311,7 +311,7 @@ class AutopilotNode:
         tuner = self.core.autotune
         if tuner is None or not self.node.has_parameter(AUTOTUNE_RUN):  # no autotune, or no parameters (tests)
             return
-        from ship_autopilot.autotune import Phase
+        from ship_autopilot.retune import Phase
 
         status, now = tuner.status, self.core.now_ns / NS
         last_phase, last_t, last_detail = self._autotune_seen
