@@ -16,8 +16,8 @@ from ship_base.config import ConfigError, load
 from ship_base.geodesy import DEFAULT_DATUM
 from ship_base.units import DEG, NMI, NS
 from ship_bridge.nmea_io import MAX_UNSENT, NmeaSockets, Overlong, _Reader, endpoint
-from ship_nmea.gateway import (AlertBoard, AutopilotReport, GatewayConfig, HeadingOrder, InputCore, Instruments, LegOrder,
-                               sentences_at)
+from ship_nmea.gateway import AlertBoard, AutopilotReport, GatewayConfig, Instruments, sentences_at
+from ship_nmea.plotter_input import HeadingOrder, InputCore, LegOrder
 from test_nmea_parse import apb_fields, htc_fields, render, rmb_fields, xte_fields
 
 CFG = GatewayConfig()

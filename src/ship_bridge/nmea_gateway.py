@@ -36,7 +36,8 @@ from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_runtime.cpu import CpuMeter
 from ship_runtime.process import node_main
-from ship_nmea.gateway import AlertBoard, AutopilotReport, GatewayConfig, HeadingOrder, InputCore, Instruments, sentences_at
+from ship_nmea.gateway import AlertBoard, AutopilotReport, GatewayConfig, Instruments, sentences_at
+from ship_nmea.plotter_input import HeadingOrder, InputCore
 
 #: Wall s of input work per timer tick at most (the tick is every :data:`TICK` s: the input takes at most a quarter of a core).
 INPUT_BUDGET = 0.005
