@@ -50,7 +50,7 @@ def test_following_seas_meet_encounter_frequencies_below_the_database_and_the_pl
     """At 23 kn in quartering seas from astern (30 deg) part of the sea is met at |w_e| < 0.1 rad/s (the database's
     lowest): the excitation is taken at the wave frequency (inside the database) and the time-domain plant's radiation
     is its fitted memory state space (K(0) = 0 by construction), so those components stay, as slow forcing."""
-    from ship_bridge.reproduce.roll import build_ship, simulate
+    from ship_bridge.reproduce.roll_loop import build_ship, simulate
 
     _, full = dbs
     quartering = WavesConfig(kind="irregular", significant_height=3.25, modal_period=9.7, direction=30 * DEG)

@@ -14,7 +14,8 @@ from __future__ import annotations
 import pytest
 
 from roll_stabilizer.config import load_stabilizer_config
-from ship_bridge.reproduce import roll as rp
+from ship_bridge.reproduce import roll_cases as rp
+from ship_bridge.reproduce import roll_loop as rl
 
 TOL = 0.5  # points of roll RMS reduction
 
@@ -33,7 +34,7 @@ TABLE3 = {
 
 @pytest.mark.parametrize("speed", [23.0, 7.0])
 def test_table3_linear_reductions_are_pinned(base, speed):
-    got = rp.expected_table3(base, rp.build_ship(speed, None, 0))
+    got = rp.expected_table3(base, rl.build_ship(speed, None, 0))
     for acts, value in got.items():
         ours, paper = TABLE3[(speed, acts)]
         assert rp.PAPER_REGULAR[(speed, acts)] == paper
@@ -67,5 +68,5 @@ def test_irregular_sea_expectations_are_pinned_and_order_as_the_paper_at_t0_16(b
 
 def test_the_nominal_plant_is_at_0_30_rad_s_where_the_papers_is_at_0_18(base):
     """Eq. 27's SVD choice on our hull at 23 kn (fins and pods); the paper's 0.18 rad/s is a known gap."""
-    d = rp._design(rp._config(base, actuators=("fin", "pod")), rp.build_ship(23.0, None, 0))
+    d = rp._design(rp._config(base, actuators=("fin", "pod")), rl.build_ship(23.0, None, 0))
     assert d.design_frequency == pytest.approx(0.30, abs=0.01)

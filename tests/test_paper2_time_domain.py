@@ -12,7 +12,8 @@ from __future__ import annotations
 import pytest
 
 from roll_stabilizer.config import load_stabilizer_config
-from ship_bridge.reproduce import roll as rp
+from ship_bridge.reproduce import roll_cases as rp
+from ship_bridge.reproduce import roll_loop as rl
 
 TOL = 0.5  # points of reduction
 
@@ -29,26 +30,26 @@ def base():
 
 @pytest.mark.parametrize("speed", [23.0, 7.0])
 def test_table3_at_steady_state_is_pinned(base, speed):
-    ship = rp.build_ship(speed, rp.regular_waves(), 0)
-    off = rp.amplitude(rp.simulate(ship, None, base.switch_on_time, rp.REGULAR_T_END), rp.REGULAR_WINDOW)
+    ship = rl.build_ship(speed, rp.regular_waves(), 0)
+    off = rl.amplitude(rl.simulate(ship, None, base.switch_on_time, rp.REGULAR_T_END), rp.REGULAR_WINDOW)
     for (s, acts), (ours, paper) in REGULAR.items():
         if s != speed:
             continue
         assert rp.PAPER_REGULAR[(s, acts)] == paper
         d = rp.lqr_design(base, ship, acts)
-        on = rp.amplitude(rp.simulate(ship, d.controller, base.switch_on_time, rp.REGULAR_T_END), rp.REGULAR_WINDOW)
-        assert rp.reduction(on, off) == pytest.approx(ours, abs=TOL), f"{speed} kn {acts} (paper {paper})"
+        on = rl.amplitude(rl.simulate(ship, d.controller, base.switch_on_time, rp.REGULAR_T_END), rp.REGULAR_WINDOW)
+        assert rl.reduction(on, off) == pytest.approx(ours, abs=TOL), f"{speed} kn {acts} (paper {paper})"
 
 
 def test_irregular_sea_seed_1_is_pinned_and_fwlqr_beats_lqr(base):
     sea = rp.Sea(3.25, 16.0, "SS5 T0 16 s")
     _, designs, _ = rp.irregular_designs(base, sea, low_gain=3.0)
-    ship = rp.build_ship(23.0, sea.waves(), 1)
-    off = rp.rms(rp.simulate(ship, None, base.switch_on_time), rp.IRREGULAR_WINDOW)
+    ship = rl.build_ship(23.0, sea.waves(), 1)
+    off = rl.rms(rl.simulate(ship, None, base.switch_on_time), rp.IRREGULAR_WINDOW)
     got = {}
     for case, (ours, paper) in IRREGULAR_SEED_1.items():
-        on = rp.rms(rp.simulate(ship, designs[case].controller, base.switch_on_time), rp.IRREGULAR_WINDOW)
-        got[case] = rp.reduction(on, off)
+        on = rl.rms(rl.simulate(ship, designs[case].controller, base.switch_on_time), rp.IRREGULAR_WINDOW)
+        got[case] = rl.reduction(on, off)
         assert got[case] == pytest.approx(ours, abs=TOL), f"{case} (paper {paper})"
     assert got["wave_peak"] > got["lqr"]
     assert {"lqr": rp.PAPER_IRREGULAR["lqr"], "wave_peak": rp.PAPER_WEIGHTING["wave_peak"]} == {k: v[1] for k, v in IRREGULAR_SEED_1.items()}

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from ship_bridge.reproduce import roll as rp
+from ship_bridge.reproduce import roll, roll_cases as rp
+from ship_bridge.reproduce import roll_loop as rl
 from roll_stabilizer.analysis import closed_loop_matrix, closed_loop_poles, closed_loop_rao, controller_response, spectral_rms
 from roll_stabilizer.config import DesignMethod, load_stabilizer_config
 from ship_sim.cruise.model import linear_model, rao
@@ -21,7 +22,7 @@ BEAM = math.pi / 2
 
 @pytest.fixture(scope="module")
 def ship23():
-    return rp.build_ship(23.0, None, 0)
+    return rl.build_ship(23.0, None, 0)
 
 
 def _fwlqr(actuators=("fin", "pod"), peak=0.39, gain=10.0):
@@ -99,7 +100,7 @@ def _frozen_closed_loop_roll(model, controller, omega0):
 @pytest.mark.parametrize("speed, pod_wd, method", [(23.0, None, "fwlqr"), (23.0, None, "lqr"), (7.0, 0.8, "fwlqr")])
 def test_closed_loop_rao_equals_the_frozen_state_space_at_its_own_frequency(speed, pod_wd, method):
     """At w0 the frequency-dependent loop is the eqs. 17-19 model frozen at w0: they must agree exactly (beam seas)."""
-    ship = rp.build_ship(speed, None, 0, pod_natural_frequency=pod_wd)
+    ship = rl.build_ship(speed, None, 0, pod_natural_frequency=pod_wd)
     cfg = _fwlqr() if method == "fwlqr" else rp._config(BASE, method=DesignMethod.LQR.value, actuators=("fin", "pod"))
     c = rp._design(cfg, ship).controller
     for w0 in (0.2, 0.3, 0.65, 1.2):
@@ -119,11 +120,11 @@ def test_a_zero_gain_gives_the_plant_rao(ship23):
 def test_closed_loop_rao_matches_the_time_domain_plant_in_small_regular_waves():
     # 0.1 m at 0.3 rad/s keeps fins and pods far inside their limits: the loop is linear
     waves = WavesConfig(kind="regular", amplitude=0.1, frequency=0.3, direction=BEAM)
-    ship = rp.build_ship(23.0, waves, 0)
+    ship = rl.build_ship(23.0, waves, 0)
     d = rp._design(_fwlqr(), ship)
-    tr = rp.simulate(ship, d.controller, switch_on=0.0, t_end=600.0)
+    tr = rl.simulate(ship, d.controller, switch_on=0.0, t_end=600.0)
     assert np.max(np.abs(tr.fin)) < math.radians(19.0) and np.max(np.abs(tr.pod)) < math.radians(4.5)
-    td = rp.amplitude(tr, (400.0, 600.0)) / waves.amplitude
+    td = rl.amplitude(tr, (400.0, 600.0)) / waves.amplitude
     fd = abs(closed_loop_rao(ship.model, d.controller, np.array([0.3]), BEAM)[0, 1])
     off = abs(rao(ship.model, np.array([0.3]), BEAM)[0, 1])
     assert fd < 0.2 * off  # the stabilizer does something, so the comparison is not 0 = 0
@@ -147,16 +148,16 @@ def test_closed_loop_poles_of_an_lqr_are_eig_a_minus_bk(ship23):
 def test_a_gain_for_the_catalogue_pod_is_destabilised_by_a_slow_pod():
     """Table 5's mechanism: the fixed gain (omega_d 3 rad/s) on a pod slowed to 0.2 rad/s is unstable."""
     cfg = _fwlqr(actuators=("pod",))
-    fixed = rp._design(cfg, rp.build_ship(7.0, None, 0))
+    fixed = rp._design(cfg, rl.build_ship(7.0, None, 0))
 
     def slowest(omega_d):
-        lm = linear_model(rp.build_ship(7.0, None, 0, pod_natural_frequency=omega_d).model, fixed.design_frequency)
+        lm = linear_model(rl.build_ship(7.0, None, 0, pod_natural_frequency=omega_d).model, fixed.design_frequency)
         return np.max(closed_loop_poles(lm.A, lm.B, fixed.controller).real)
 
     assert slowest(3.0) < 0.0 and slowest(0.8) < 0.0
     assert slowest(0.2) > 0.0
     # redesigning for the slow pod restores stability (an LQR that knows its actuator)
-    slow = rp.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
+    slow = rl.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
     d = rp._design(cfg, slow)
     lm = linear_model(slow.model, d.design_frequency)
     assert np.max(closed_loop_poles(lm.A, lm.B, d.controller).real) < 0.0
@@ -180,8 +181,8 @@ def test_expected_orderings_of_the_irregular_sea(ship23):
 
 
 def test_expected_reduction_is_nan_for_an_unstable_loop():
-    fixed = rp._design(_fwlqr(actuators=("pod",)), rp.build_ship(7.0, None, 0))
-    slow = rp.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
+    fixed = rp._design(_fwlqr(actuators=("pod",)), rl.build_ship(7.0, None, 0))
+    slow = rl.build_ship(7.0, None, 0, pod_natural_frequency=0.2)
     assert math.isnan(rp.expected_reduction(slow, fixed.controller, rp.Sea(3.25, 16.0, "ss5"), fixed.design_frequency))
 
 
@@ -213,7 +214,7 @@ def test_table5_verdicts_are_decided_on_the_papers_pods_and_beyond_the_spread():
 
 def test_seeds_must_be_positive():
     with pytest.raises(SystemExit):
-        rp.main(["--seeds", "0", "--no-figures"])
+        roll.main(["--seeds", "0", "--no-figures"])
 
 
 def test_sea_waves_are_beam_ittc():
@@ -235,7 +236,7 @@ def test_steady_turn_matches_the_time_domain_plant():
     from ship_sim.cruise.params import CruiseShipParams
     from ship_sim.cruise.vessel import build_cruise_ship
 
-    ship = rp.build_ship(23.0, None, 0)
+    ship = rl.build_ship(23.0, None, 0)
     turn = steady_turn(linear_model(ship.model, ship.model.db.omega_min).A, math.radians(20.0 / 60.0))
     assert turn["heel"] < 0.0 < turn["pod"]  # a starboard turn heels the ship outward, to port
     # the nonlinear plant held on that pod angle settles to the same turn and heel
@@ -243,7 +244,7 @@ def test_steady_turn_matches_the_time_domain_plant():
     assert math.degrees(x[2]) * 60.0 == pytest.approx(20.0, rel=0.01)
     assert x[3] == pytest.approx(turn["heel"], rel=0.01)
     # with fins free to go to 40 deg, fin_to_hold and pod_upright turn the ship upright at the same rate
-    data, where = rp._vessel_data(None)
+    data, where = rl._vessel_data(None)
     data["fins"] = {**data["fins"], "angle_limit_deg": 40.0}
     wide = build_cruise_ship(load(CruiseShipParams, {**data, "speed_kn": 23.0}, where), 0, None)
     assert turn["fin_to_hold"] > math.radians(20.0)  # more than the paper's fins can give

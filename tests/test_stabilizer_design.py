@@ -429,7 +429,7 @@ def test_heading_weight_scales_the_psi_output_weight():
 
 
 def test_reproduce_metrics_against_closed_forms():
-    from ship_bridge.reproduce.roll import Trace, amplitude, reduction, rms
+    from ship_bridge.reproduce.roll_loop import Trace, amplitude, reduction, rms
 
     t = np.arange(0.0, 400.0, 0.1)
     roll = np.where(t < 200.0, 0.1, 0.025) * np.sin(0.3 * t)

@@ -204,7 +204,7 @@ def turn_budget(base: dict) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from ship_bridge.reproduce.roll import mean_sd
+    from ship_bridge.reproduce.roll_loop import mean_sd
 
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")

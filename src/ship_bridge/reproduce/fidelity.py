@@ -28,11 +28,13 @@ import numpy as np
 
 from roll_stabilizer.config import StabilizerConfig, load_stabilizer_config
 from ship_base.units import KNOT
-from ship_bridge.reproduce import roll as rp
+from ship_bridge.reproduce import roll_cases as cases
+from ship_bridge.reproduce.roll_loop import build_ship
+
 
 @dataclass(frozen=True)
 class Variant:
-    """One parameter changed: ``vessel`` overrides the vessel file's blocks (see ``rp.build_ship``),
+    """One parameter changed: ``vessel`` overrides the vessel file's blocks (see :func:`ship_bridge.reproduce.roll_loop.build_ship`),
     ``design`` changes the stabilizer configuration (None: as configured)."""
 
     vessel: Mapping[str, Any] = field(default_factory=dict)
@@ -62,7 +64,7 @@ VARIANTS: dict[str, Variant] = {
 }
 
 SPEEDS = (23.0, 7.0)  # kn: 23.0 first, the irregular cases' speed
-SEA = rp.Sea(3.25, 16.0, "SS5 T0 16 s")  # the irregular cases' sea
+SEA = cases.Sea(3.25, 16.0, "SS5 T0 16 s")  # the irregular cases' sea
 LOW_GAINS = (1.5, 3.0, 5.0, 7.0, 10.0)  # peak gains of the "lower weight" case tried (ours: 3; the others' 10)
 
 
@@ -84,7 +86,7 @@ def physics(overrides: Optional[Mapping[str, Any]] = None) -> dict[str, Any]:
 
     out: dict[str, Any] = {}
     for speed_kn in SPEEDS:
-        m = rp.build_ship(speed_kn, None, 0, overrides=overrides).model
+        m = build_ship(speed_kn, None, 0, overrides=overrides).model
         h, pp, u = m.hull, m.params.pods, speed_kn * KNOT
         r = resistance(h, u)
         t = thrust_deduction(h, pp.diameter)
@@ -94,7 +96,7 @@ def physics(overrides: Optional[Mapping[str, Any]] = None) -> dict[str, Any]:
         parts = {k: getattr(m.viscous, k) / critical for k in ("friction", "eddy", "bilge_keel", "lift")}
         parts["wave (BEM)"] = float(m.db.b(m.roll_frequency)[1, 1]) / critical
         w = np.linspace(m.db.omega_min, m.db.omega_max, 4000)
-        phi = np.abs(rao(m, w, rp.BEAM)[:, 1])
+        phi = np.abs(rao(m, w, cases.BEAM)[:, 1])
         out[f"{speed_kn:g} kn"] = {
             "froude": r.froude, "resistance_MN": r.total / 1e6,
             "resistance_parts_MN": {"friction (1+k)": r.friction / 1e6, "wave": r.wave / 1e6, "correlation": r.correlation / 1e6,
@@ -107,19 +109,19 @@ def physics(overrides: Optional[Mapping[str, Any]] = None) -> dict[str, Any]:
     return out
 
 
-def linear_tables(base, ships: Mapping[float, Any], sea: rp.Sea = SEA, low_gain: float = 3.0) -> dict[str, Any]:
+def linear_tables(base, ships: Mapping[float, Any], sea: cases.Sea = SEA, low_gain: float = 3.0) -> dict[str, Any]:
     """Paper 2's tables in the linear loop for one variant (``ships``: its ship by speed in :data:`SPEEDS`, no
     waves): Table 3, the irregular cases, the nominal plant."""
     table3 = {f"{speed_kn:g} kn {'+'.join(acts)}": value for speed_kn in SPEEDS
-              for acts, value in rp.expected_table3(base, ships[speed_kn]).items()}
-    ship, designs, _ = rp.irregular_designs(base, sea, low_gain, design_ship=ships[23.0])
-    return {"table3": table3, "irregular": rp.expected_reductions(ship, designs, sea), "nominal_plant_rad_s": designs["nominal"].design_frequency}
+              for acts, value in cases.expected_table3(base, ships[speed_kn]).items()}
+    ship, designs, _ = cases.irregular_designs(base, sea, low_gain, design_ship=ships[23.0])
+    return {"table3": table3, "irregular": cases.expected_reductions(ship, designs, sea), "nominal_plant_rad_s": designs["nominal"].design_frequency}
 
 
 def paper_values() -> dict[str, Any]:
     """The paper's numbers in the keys of :func:`linear_tables`."""
-    return {"table3": {f"{s:g} kn {'+'.join(a)}": v for (s, a), v in rp.PAPER_REGULAR.items()},
-            "irregular": {"lqr": rp.PAPER_IRREGULAR["lqr"], **rp.PAPER_WEIGHTING}, "nominal_plant_rad_s": 0.18}
+    return {"table3": {f"{s:g} kn {'+'.join(a)}": v for (s, a), v in cases.PAPER_REGULAR.items()},
+            "irregular": {"lqr": cases.PAPER_IRREGULAR["lqr"], **cases.PAPER_WEIGHTING}, "nominal_plant_rad_s": 0.18}
 
 
 def print_report(summary: dict[str, Any]) -> None:
@@ -157,17 +159,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     start = time.perf_counter()
     summary: dict[str, Any] = {"physics": physics(), "paper": paper_values(), "variants": {}}
     for name, v in chosen.items():
-        ships = {s: rp.build_ship(s, None, 0, overrides=v.vessel) for s in SPEEDS}  # built once per variant
+        ships = {s: build_ship(s, None, 0, overrides=v.vessel) for s in SPEEDS}  # built once per variant
         design = base if v.design is None else v.design(base)
         summary["variants"][name] = {"vessel": dict(v.vessel), "design_changed": v.design is not None,
                                      "zeta_23kn": roll_damping_ratio(ships[23.0].model), "tables": linear_tables(design, ships)}
     # the "lower weight" case's peak gain is ours (the paper gives none): what it does to that case
-    ship = rp.build_ship(23.0, None, 0)
+    ship = build_ship(23.0, None, 0)
     summary["low_gain_sweep"] = {}
     for gain in LOW_GAINS:
-        _, designs, _ = rp.irregular_designs(base, SEA, gain, design_ship=ship)
+        _, designs, _ = cases.irregular_designs(base, SEA, gain, design_ship=ship)
         d = designs["wave_peak_low"]
-        summary["low_gain_sweep"][gain] = rp.expected_reduction(ship, d.controller, SEA, d.design_frequency)
+        summary["low_gain_sweep"][gain] = cases.expected_reduction(ship, d.controller, SEA, d.design_frequency)
     summary["wall_time_s"] = time.perf_counter() - start
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
