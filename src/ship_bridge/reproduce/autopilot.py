@@ -57,6 +57,23 @@ def _interpretations(time_scale: float) -> dict[str, tuple[float, float]]:
     }
 
 
+#: Windows after the 30 deg change where the rudder's swing is reported [s]: the high-gain heading-only design keeps
+#: working the steering gear's backlash long after the turn.
+RUDDER_WINDOWS = ((100.0, 200.0), (200.0, 300.0), (300.0, 400.0))
+
+
+def rudder_ranges(tr, windows=RUDDER_WINDOWS) -> list[dict[str, float]]:
+    """Range of the rudder angle and of its command in each window of one run [deg] (windows past the run are left out)."""
+    out = []
+    for lo, hi in windows:
+        keep = (tr.t >= lo) & (tr.t < hi)
+        if keep.any():
+            rud, cmd = np.degrees(tr.rudder[..., keep].ravel()), np.degrees(tr.rudder_command[..., keep].ravel())
+            out.append({"from_s": lo, "to_s": hi, "rudder_deg": (float(rud.min()), float(rud.max())),
+                        "command_deg": (float(cmd.min()), float(cmd.max()))})
+    return out
+
+
 def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
     p = vessel.params
     tr = simulate(vessel, np.atleast_1d(kp), np.atleast_1d(kd), [(0.0, COURSE)], duration)
@@ -76,6 +93,7 @@ def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
         "J_mean_deg2": integrand_deg2.mean(axis=-1),
         "J_integral_deg2_s": integrand_deg2.sum(axis=-1) * dt,
         "J_sum_samples_deg2": integrand_deg2.sum(axis=-1),
+        "_rudder_ranges": rudder_ranges(tr),
         "_traj": tr,
     }
 
@@ -194,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
 
     report = {
         "paper": PAPER,
-        "ours": {k: flat(v) | {"kp": designs[k][0], "kd_s": designs[k][1]} for k, v in ours.items()},
+        "ours": {k: flat(v) | {"kp": designs[k][0], "kd_s": designs[k][1], "rudder_ranges": v["_rudder_ranges"]} for k, v in ours.items()},
         "paper_gains": {k: flat(v) for k, v in paper_gains.items()},
         "definitions": definitions,
         "fig4_overshoots": fig4,
@@ -224,6 +242,10 @@ def main(argv: list[str] | None = None) -> int:
               f"kp={nn['kp']:.2f} kd={nn['kd_s']:.0f} s; J {nn['J_mean_rad']:.4f}) it saves {nn['saving_pct']:.1f} %; over the "
               f"{pl['designs']} grid designs with overshoot {PAPER_LIKE_BOX['overshoot_deg']} deg and rise {PAPER_LIKE_BOX['rise_time_s']} s: "
               f"{pl['saving_pct_range'][0]:.1f} to {pl['saving_pct_range'][1]:.1f} % (within the box, the faster the rise, the larger J)")
+    print("rudder angle (and its command) after the turn [deg]:")
+    for k in ("heading", "energy"):
+        print(f"  {k:<8} " + "; ".join(f"{w['from_s']:.0f}-{w['to_s']:.0f} s {w['rudder_deg'][0]:+.1f}..{w['rudder_deg'][1]:+.1f} "
+                                       f"({w['command_deg'][0]:+.1f}..{w['command_deg'][1]:+.1f})" for w in report["ours"][k]["rudder_ranges"]))
     print("J normalisations of ours (paper: 304343.9 heading, 288676.7 energy):")
     for k in ("heading", "energy"):
         oo = report["ours"][k]

@@ -56,8 +56,8 @@ VARIANTS: dict[str, Variant] = {
     "pods: no normal force (thrust vectoring only)": Variant({"pods": {"normal_force_factor": 0.0}}),
     "pods at the waterline (z 0: no direct roll moment)": Variant({"pods": {"z_m": 0.0}}),
     "roll damping: bilge keels 2x as long (120 m)": Variant({"roll_damping": {"bilge_keel_length_m": 120.0}}),
-    "GM 1.0 m (roll period 29 s)": Variant({"hull": {"gm_m": 1.0}}),
-    "GM 0.6 m (roll period 38 s)": Variant({"hull": {"gm_m": 0.6}}),
+    "GM 1.0 m": Variant({"hull": {"gm_m": 1.0}}),
+    "GM 0.6 m": Variant({"hull": {"gm_m": 0.6}}),
     "LQR: pod weight R 10x": Variant(design=_lqr(r={"pod": 10.0})),
     "LQR: pod weight R 100x": Variant(design=_lqr(r={"pod": 100.0})),
     "LQR: heading weight 10x": Variant(design=_lqr(q={"psi": 100.0})),
@@ -143,6 +143,8 @@ def print_report(summary: dict[str, Any]) -> None:
     print(f"| nominal plant [rad/s] | 0.18 | {cells} |")
     cells = " | ".join(f"{summary['variants'][n]['zeta_23kn']:.3f}" for n in names)
     print(f"| roll zeta at 23 kn | - | {cells} |")
+    cells = " | ".join(f"{summary['variants'][n]['roll_period_23kn_s']:.1f}" for n in names)
+    print(f"| roll period at 23 kn [s] | - | {cells} |")
     print("\nwave-peak weight with a lower peak gain (paper 73.3 %): "
           + ", ".join(f"gain {g:g}: {v:.1f} %" for g, v in summary["low_gain_sweep"].items()))
 
@@ -162,7 +164,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         ships = {s: build_ship(s, None, 0, overrides=v.vessel) for s in SPEEDS}  # built once per variant
         design = base if v.design is None else v.design(base)
         summary["variants"][name] = {"vessel": dict(v.vessel), "design_changed": v.design is not None,
-                                     "zeta_23kn": roll_damping_ratio(ships[23.0].model), "tables": linear_tables(design, ships)}
+                                     "zeta_23kn": roll_damping_ratio(ships[23.0].model),
+                                     "roll_period_23kn_s": 2.0 * math.pi / ships[23.0].model.roll_frequency,
+                                     "tables": linear_tables(design, ships)}
     # the "lower weight" case's peak gain is ours (the paper gives none): what it does to that case
     ship = build_ship(23.0, None, 0)
     summary["low_gain_sweep"] = {}

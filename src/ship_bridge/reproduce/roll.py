@@ -16,13 +16,17 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from roll_stabilizer.config import load_stabilizer_config
-from ship_bridge.reproduce.roll_cases import (REGULAR_WINDOW, Sea, design_timing, pod_rate_orderings, regular_orderings,
-                                              run_irregular, run_pod_rate, run_regular)
+from ship_base.units import DEG
+from ship_bridge.reproduce.roll_cases import (IRREGULAR_WINDOW, REGULAR_WINDOW, Protocol, Sea, design_timing, pod_rate_orderings,
+                                              regular_orderings, run_irregular, run_pod_rate, run_regular)
+from ship_bridge.reproduce.roll_loop import T_END
 from ship_bridge.reproduce.roll_figures import figure_irregular, figure_pod_rate, figure_regular
 from ship_bridge.reproduce.roll_loop import Mapper, _serial
 
@@ -33,9 +37,11 @@ def _num(value: Optional[float], width: int, digits: int = 2) -> str:
 
 def print_report(summary: dict) -> None:
     """Tables of our numbers beside the paper's, then the orderings the paper claims."""
-    t = summary["design"]
+    t, p = summary["design"], summary["protocol"]
     print(f"Design: nominal plant {t['nominal_frequency_rad_s']:.2f} rad/s (paper 0.18); search + FW-LQR "
           f"{1e3 * t['design_time_median_s']:.1f} ms median")
+    print(f"Protocol: stabilizer on at {p['switch_on_s']:g} s, commands clipped at fin {p['fin_limit_deg']:g} deg and pod "
+          f"{p['pod_limit_deg']:g} deg; irregular seas {p['t_end_s']:g} s long, roll RMS over {p['window_s'][0]:g}-{p['window_s'][1]:g} s")
     if "regular" in summary:
         print(f"\nTable 3, regular beam waves 1 m at 0.3 rad/s, LQR: roll amplitude reduction at steady state ({REGULAR_WINDOW[0]:.0f}-{REGULAR_WINDOW[1]:.0f} s) vs no control")
         print(f"{'speed':>6} {'actuators':>10} {'off deg':>8} {'on deg':>7} {'ours %':>7} {'expected %':>11} {'paper %':>8}")
@@ -44,7 +50,7 @@ def print_report(summary: dict) -> None:
                   f"{r['reduction_pct']:7.1f} {r['expected_pct']:11.1f} {r['paper_pct']:8.1f}")
     for res in summary.get("irregular", []):
         n = len(res["seeds"])
-        print(f"\nIrregular beam sea {res['sea']} at 23 kn, fin + pod: roll RMS reduction 200-400 s, mean +- sd over {n} seeds "
+        print(f"\nIrregular beam sea {res['sea']} at 23 kn, fin + pod: roll RMS reduction, mean +- sd over {n} seeds "
               f"(no control {res['roll_rms_off_deg']:.2f} deg; wave peak {res['wave_peak_rad_s']:.2f}, roll-spectrum peak "
               f"{res['roll_spectrum_peak_rad_s']:.2f} rad/s); expected: linear closed loop over the spectrum, no saturation")
         print(f"{'case':>14} {'w11 peak':>9} {'gain':>6} {'ours %':>14} {'expected %':>11} {'paper %':>8}")
@@ -55,7 +61,7 @@ def print_report(summary: dict) -> None:
             print(f"{name:>14} {wp:>9} {g:>6} {ours:>14} {_num(c['expected_pct'], 11, 1)} {c['paper_pct']:8.1f}")
     for res in summary.get("pod_rate", []):
         n = len(res["seeds"])
-        print(f"\nTable 5, {res['sea']} at 7 kn, FW-LQR on pods: peak pod rate and roll RMS reduction 200-400 s, mean +- sd over {n} seeds")
+        print(f"\nTable 5, {res['sea']} at 7 kn, FW-LQR on pods: peak pod rate and roll RMS reduction, mean +- sd over {n} seeds")
         print("  fixed: gain designed for the catalogue pod (omega_d 3 rad/s), pod then slowed (pole: its slowest closed-loop pole, > 0 unstable);")
         print("  redesigned: gain designed knowing the pod's omega_d. Paper's rate column printed rad/s, read deg/s (digest).")
         print(f"{'w_d rad/s':>9} {'rate deg/s':>11} {'fixed %':>14} {'expected':>9} {'pole 1/s':>9} {'redesigned %':>14} "
@@ -91,6 +97,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--alt-t0", type=float, default=9.7,
                         help="also run sea state 5 with this modal period [s] (default 9.7, the most probable one; 0 to skip)")
     parser.add_argument("--low-gain", type=float, default=3.0, help="peak gain of the 'lower weight' case (default 3; the others use the config's)")
+    parser.add_argument("--switch-on-s", type=float, default=None, help="switch the stabilizer on at this time [s] (default: the config's, 200)")
+    parser.add_argument("--pod-limit-deg", type=float, default=None,
+                        help="clip the stabilizer's pod command at this angle [deg] (default: the config's, 5; the pods' own limit is 35)")
+    parser.add_argument("--duration-s", type=float, default=T_END, help=f"length of the irregular-sea runs [s] (default {T_END:g}, the paper's)")
+    parser.add_argument("--window-s", type=float, nargs=2, default=IRREGULAR_WINDOW, metavar=("START", "END"),
+                        help=f"where the irregular-sea roll RMS is taken [s] (default {IRREGULAR_WINDOW[0]:g} {IRREGULAR_WINDOW[1]:g}, the paper's)")
     parser.add_argument("--only", choices=("all", "regular", "irregular", "pod-rate"), default="all", help="run only one group of cases")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON instead of tables")
@@ -102,6 +114,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         parser.error(f"--seeds must be at least 1, found {args.seeds}")
     if args.workers < 0:
         parser.error(f"--workers must be 0 or more, found {args.workers}")
+    if not 0.0 <= args.window_s[0] < args.window_s[1] <= args.duration_s:
+        parser.error(f"--window-s must lie inside 0..--duration-s ({args.duration_s:g} s) with START < END, found {args.window_s}")
     with contextlib.ExitStack() as stack:
         mapper: Mapper = _serial
         if args.workers or args.scheduler:
@@ -115,10 +129,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 def _run(args: argparse.Namespace, mapper: Mapper) -> int:
 
     base = load_stabilizer_config(args.config)
+    if args.switch_on_s is not None:
+        base = replace(base, switch_on_time=args.switch_on_s)
+    if args.pod_limit_deg is not None:
+        base = replace(base, pod_limit=args.pod_limit_deg * DEG)
+    protocol = Protocol(args.duration_s, tuple(args.window_s))
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed, args.seed + args.seeds))
     start = time.perf_counter()
-    summary: dict[str, Any] = {"design": design_timing(base), "figures": [], "orderings": {}}
+    summary: dict[str, Any] = {"design": design_timing(base), "figures": [], "orderings": {},
+                               "protocol": dict(switch_on_s=base.switch_on_time, fin_limit_deg=math.degrees(base.fin_limit),
+                                                pod_limit_deg=math.degrees(base.pod_limit), t_end_s=protocol.t_end, window_s=protocol.window)}
     figs = not args.no_figures
     if args.only in ("all", "regular"):
         summary["regular"], traces = run_regular(base, mapper)
@@ -128,13 +149,13 @@ def _run(args: argparse.Namespace, mapper: Mapper) -> int:
     for sea in _seas(args):
         tag = f"t0_{sea.t0:g}s"
         if args.only in ("all", "irregular"):
-            res, traces = run_irregular(base, sea, seeds, args.low_gain, mapper)
+            res, traces = run_irregular(base, sea, seeds, args.low_gain, mapper, protocol)
             summary.setdefault("irregular", []).append(res)
             summary["orderings"].update({f"{k} ({tag})": v for k, v in res["orderings"].items()})
             if figs:
                 summary["figures"] += figure_irregular(res, traces, args.out, tag)
         if args.only in ("all", "pod-rate"):
-            rows, traces = run_pod_rate(base, sea, seeds, mapper)
+            rows, traces = run_pod_rate(base, sea, seeds, mapper, protocol)
             summary.setdefault("pod_rate", []).append(dict(sea=sea.label, seeds=seeds, rows=rows))
             summary["orderings"][f"table5 ({tag})"] = pod_rate_orderings(rows)
             if figs:

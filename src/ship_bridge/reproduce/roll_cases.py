@@ -24,7 +24,7 @@ from roll_stabilizer.config import DesignMethod, StabilizerConfig
 from roll_stabilizer.controller import FwLqrController
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
 from ship_base.units import DEG
-from ship_bridge.reproduce.roll_loop import Mapper, _serial, amplitude, build_ship, mean_sd, reduction, rms, simulate
+from ship_bridge.reproduce.roll_loop import T_END, Mapper, _serial, amplitude, build_ship, mean_sd, reduction, rms, simulate
 
 #: Regular waves run to steady state: the paper's window 300-400 s catches the uncontrolled roll still building
 #: (roll decays over 1 / (zeta omega) of 80-140 s), so both runs last 1,200 s and are compared in the last 100 s.
@@ -201,26 +201,38 @@ def irregular_designs(base: StabilizerConfig, sea: Sea, low_gain: float,
     return design_ship, {name: _design(c, design_ship) for name, c in cases.items()}, roll_peak
 
 
+@dataclass(frozen=True)
+class Protocol:
+    """How long an irregular-sea run lasts and where its roll RMS is taken [s] (paper: 400 s, 200-400 s).
+
+    The switch-on time is the stabilizer configuration's (``switch_on_time``).
+    """
+
+    t_end: float = T_END
+    window: tuple[float, float] = IRREGULAR_WINDOW
+
+
 def _irregular_seed(job: tuple) -> tuple[float, dict[str, float], dict]:
     """One seed of :func:`run_irregular`: the uncontrolled roll RMS [rad], each design's reduction [%], and (when
     asked) the traces of this seed, ``{"none": trace, name: (trace, design)}``."""
-    sea, seed, switch_on, designs, keep = job
+    sea, seed, switch_on, protocol, designs, keep = job
     ship = build_ship(23.0, sea.waves(), seed)
-    ref = simulate(ship, None, switch_on)
-    r0 = rms(ref, IRREGULAR_WINDOW)
+    ref = simulate(ship, None, switch_on, protocol.t_end)
+    r0 = rms(ref, protocol.window)
     reductions, traces = {}, ({"none": ref} if keep else {})
     for name, d in designs.items():
-        tr = simulate(ship, d.controller, switch_on)
-        reductions[name] = reduction(rms(tr, IRREGULAR_WINDOW), r0)
+        tr = simulate(ship, d.controller, switch_on, protocol.t_end)
+        reductions[name] = reduction(rms(tr, protocol.window), r0)
         if keep:
             traces[name] = (tr, d)
     return r0, reductions, traces
 
 
-def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float, mapper: Mapper = _serial) -> tuple[dict, dict]:
+def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_gain: float, mapper: Mapper = _serial,
+                  protocol: Protocol = Protocol()) -> tuple[dict, dict]:
     """23 kn, fin + pod: LQR vs FW-LQR (wave-peak weight), and the four weighting cases.
 
-    Each case runs the paper's protocol (400 s, on at 200 s, RMS over 200-400 s) on every seed's
+    Each case runs ``protocol`` (the paper's: 400 s, on at 200 s, RMS over 200-400 s) on every seed's
     sea, against the uncontrolled run of the same sea, and is also evaluated in the frequency
     domain (:func:`expected_reduction`). The orderings are judged seed by seed (paired: same sea).
     ``mapper`` runs the seeds (:func:`_irregular_seed`, in order; traces kept of the first).
@@ -230,7 +242,7 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
     per_seed: dict[str, list[float]] = {name: [] for name in designs}
     off_deg = []
     traces: dict[str, Any] = {}
-    jobs = [(sea, seed, cfg.switch_on_time, designs, i == 0) for i, seed in enumerate(seeds)]
+    jobs = [(sea, seed, cfg.switch_on_time, protocol, designs, i == 0) for i, seed in enumerate(seeds)]
     for r0, reductions, seed_traces in mapper(_irregular_seed, jobs):
         off_deg.append(math.degrees(r0))
         for name, value in reductions.items():
@@ -250,6 +262,7 @@ def run_irregular(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], low_ga
     best = [all(per_seed["wave_peak"][i] > per_seed[o][i] for o in others) for i in range(len(seeds))]
     out["orderings"] = {
         "fwlqr_beats_lqr": dict(seeds_won=sum(a > b for a, b in zip(per_seed["wave_peak"], per_seed["lqr"])), of=len(seeds),
+                                margin_pct=mean_sd([a - b for a, b in zip(per_seed["wave_peak"], per_seed["lqr"])]),
                                 expected=c["wave_peak"]["expected_pct"] > c["lqr"]["expected_pct"]),
         "wave_peak_best_of_four": dict(seeds_won=sum(best), of=len(seeds),
                                        expected=all(c["wave_peak"]["expected_pct"] > c[o]["expected_pct"] for o in others)),
@@ -265,22 +278,23 @@ def _peak_of(d: StabilizerDesign) -> float:
 def _pod_rate_seed(job: tuple) -> tuple[float, dict, dict]:
     """One seed of :func:`run_pod_rate`: the uncontrolled roll RMS [rad]; per ``(omega_d, "fixed" | "redesigned")`` the
     reduction [%] and the run's peak pod rate [deg/s]; and (when asked) the traces ``{"none": ref, omega_d: fixed}``."""
-    sea, seed, switch_on, designs, keep = job
-    ref = simulate(build_ship(7.0, sea.waves(), seed), None, switch_on)
-    r0 = rms(ref, IRREGULAR_WINDOW)
+    sea, seed, switch_on, protocol, designs, keep = job
+    ref = simulate(build_ship(7.0, sea.waves(), seed), None, switch_on, protocol.t_end)
+    r0 = rms(ref, protocol.window)
     out, traces = {}, ({"none": ref} if keep else {})
     for wd, by_label in designs.items():
         ship = build_ship(7.0, sea.waves(), seed, pod_natural_frequency=wd)
         for label, d in by_label.items():
-            tr = simulate(ship, d.controller, switch_on)
-            out[(wd, label)] = (reduction(rms(tr, IRREGULAR_WINDOW), r0),
+            tr = simulate(ship, d.controller, switch_on, protocol.t_end)
+            out[(wd, label)] = (reduction(rms(tr, protocol.window), r0),
                                 math.degrees(float(np.max(np.abs(tr.pod_rate[tr.t >= switch_on])))))
             if label == "fixed" and keep:
                 traces[wd] = tr
     return r0, out, traces
 
 
-def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], mapper: Mapper = _serial) -> tuple[list[dict], dict]:
+def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], mapper: Mapper = _serial,
+                 protocol: Protocol = Protocol()) -> tuple[list[dict], dict]:
     """Table 5: 7 kn, FW-LQR (wave-peak weight), pods only, omega_d = 3.0, 2.0, 0.8, 0.4 rad/s (and slower).
 
     The primary reading ("fixed") keeps the gain designed for the vessel file's pod (omega_d 3 rad/s)
@@ -298,7 +312,7 @@ def run_pod_rate(base: StabilizerConfig, sea: Sea, seeds: Sequence[int], mapper:
     cases = {**PAPER_TABLE5, **{wd: (None, None) for wd in EXTRA_OMEGA_D}}
     plants = {wd: build_ship(7.0, None, 0, pod_natural_frequency=wd) for wd in cases}
     designs = {wd: {"fixed": fixed, "redesigned": _design(cfg, plant)} for wd, plant in plants.items()}
-    jobs = [(sea, seed, cfg.switch_on_time, designs, i == 0) for i, seed in enumerate(seeds)]
+    jobs = [(sea, seed, cfg.switch_on_time, protocol, designs, i == 0) for i, seed in enumerate(seeds)]
     per_seed = mapper(_pod_rate_seed, jobs)
     traces: dict[Any, Any] = {}
     for _, _, seed_traces in per_seed:
