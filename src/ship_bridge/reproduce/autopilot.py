@@ -180,6 +180,53 @@ def paper_like_heading(vessel, duration: float, energy_j: float, n: int = 80) ->
     }
 
 
+def _design(text: str) -> tuple[str, float, float]:
+    """``NAME`` of a gains file, or ``KP,KD`` [rad/rad, s]: ``(label, kp, kd)``."""
+    parts = text.split(",")
+    if len(parts) == 2:
+        try:
+            return text, float(parts[0]), float(parts[1])
+        except ValueError:
+            pass
+    g = load_gains(text)
+    return text, g.kp, g.kd
+
+
+def sweep(vessel, designs: list[tuple[str, float, float]], step_deg: float, duration: float,
+          turn_rate_deg_min: float | None = None) -> dict[str, dict]:
+    """Each design on every course change from 5 to 90 deg in ``step_deg`` steps, against the limits of eq. 9.
+
+    With ``turn_rate_deg_min`` the setpoint goes through the rate-limited course reference (T_ref 20 s, as
+    ``tune_autopilot.py --turn-rate``). Per design: the largest overshoot [deg], the smallest rise and settling
+    margins to the limits of :func:`ship_autopilot.tuning.time_limits` [s], each with its course change [deg], and
+    the sum of J (eq. 5) over the changes.
+    """
+    from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference
+
+    changes = np.arange(5.0, 90.0 + 1e-9, step_deg)
+    reference = None if turn_rate_deg_min is None else TurnRateReference(max_rate=turn_rate_deg_min * DEG_PER_MIN)
+    problem = tuning.TuningProblem(vessel, tuple(np.radians(changes)), duration=duration, reference=reference)
+    ev = tuning.evaluate(problem, np.array([d[1] for d in designs]), np.array([d[2] for d in designs]))
+    out = {}
+    for i, (label, kp, kd) in enumerate(designs):
+        over, rise, settle = np.degrees(ev.overshoot[:, i]), ev.rise_limit - ev.rise_time[:, i], ev.settling_limit - ev.settling_time[:, i]
+        out[label] = {"kp": kp, "kd_s": kd, "max_overshoot_deg": float(over.max()), "at_deg": float(changes[np.argmax(over)]),
+                      "min_rise_margin_s": float(rise.min()), "rise_at_deg": float(changes[np.argmin(rise)]),
+                      "min_settling_margin_s": float(settle.min()), "settling_at_deg": float(changes[np.argmin(settle)]),
+                      "sum_J": float(ev.energy_loss[:, i].sum())}
+    return out
+
+
+def print_sweep(result: dict[str, dict], step_deg: float, turn_rate_deg_min: float | None) -> None:
+    how = "setpoint steps" if turn_rate_deg_min is None else f"the course reference at {turn_rate_deg_min:g} deg/min, T_ref 20 s"
+    print(f"Course changes 5..90 deg in {step_deg:g} deg steps, {how}; margins to eq. 9's limits (grown beyond 30 deg)")
+    print(f"{'design':<22} {'kp':>8} {'kd[s]':>8} {'max Mp[deg]':>12} {'at':>4} {'min rise margin[s]':>19} {'at':>4} "
+          f"{'min settling margin[s]':>23} {'at':>4} {'sum J':>8}")
+    for label, r in result.items():
+        print(f"{label:<22} {r['kp']:8.3f} {r['kd_s']:8.1f} {r['max_overshoot_deg']:12.3f} {r['at_deg']:4.0f} {r['min_rise_margin_s']:19.3f} "
+              f"{r['rise_at_deg']:4.0f} {r['min_settling_margin_s']:23.1f} {r['settling_at_deg']:4.0f} {r['sum_J']:8.3f}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="reproduce.py autopilot", description="Paper 1 (autopilot, RCGA, energy loss): table, unit readings, Figs. 3-4.")
     ap.add_argument("--out", type=Path, default=Path("out/autopilot"), help="directory for the PNGs (default: out/autopilot)")
@@ -187,12 +234,20 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--heading-gains", default="heading_30", help="gains file of the heading-only design (default: heading_30)")
     ap.add_argument("--duration", type=float, default=tuning.TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    ap.add_argument("--sweep", nargs="+", metavar="GAINS", type=_design,
+                    help="instead: each design (a gains file's name, or KP,KD) on every course change from 5 to 90 deg, against eq. 9's limits")
+    ap.add_argument("--sweep-step", type=float, default=5.0, help="course-change step of --sweep [deg] (default 5)")
+    ap.add_argument("--turn-rate", type=float, help="--sweep through the rate-limited course reference at this rate of turn [deg/min]")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     vessel = load_vessel("ore_carrier")
+    if args.sweep:
+        result = sweep(vessel, args.sweep, args.sweep_step, args.duration, args.turn_rate)
+        print(json.dumps(result, indent=2)) if args.json else print_sweep(result, args.sweep_step, args.turn_rate)
+        return 0
     e, h = load_gains(args.energy_gains), load_gains(args.heading_gains)
     designs = {"heading": (h.kp, h.kd), "energy": (e.kp, e.kd)}
     ours = {k: _metrics_30(vessel, kp, kd, args.duration) for k, (kp, kd) in designs.items()}
