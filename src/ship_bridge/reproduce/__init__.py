@@ -1,1 +1,1 @@
-"""The papers' experiments run our way: ``scripts/reproduce.py {autopilot,plant,roll,bridge}``."""
+"""The papers' experiments run our way: ``scripts/reproduce.py {autopilot,plant,roll,fidelity,bridge,track}``."""

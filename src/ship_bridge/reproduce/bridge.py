@@ -1,4 +1,4 @@
-"""Autopilot and stabilizer together, through the real node graph (issue 5's "working with the autopilot").
+"""Autopilot and stabilizer together, through the real node graph (paper 2's stabilizer working with paper 1's autopilot).
 
 Five lockstep runs of one sea (same seed), each a full bringup with its own processes and log:
 

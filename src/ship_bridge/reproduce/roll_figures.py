@@ -8,6 +8,17 @@ import numpy as np
 
 from ship_base.figures import headless_pyplot
 
+
+def _save(fig, axes, out: Path, name: str) -> str:
+    """Grid every panel of ``fig``, lay it out, write ``out / name`` and close it; returns ``name``."""
+    for a in np.atleast_1d(axes):
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    headless_pyplot().close(fig)
+    return name
+
+
 def figure_regular(traces: dict, out: Path, switch_on: float) -> list[str]:
     """Figs. 11-16: wave, roll, yaw, fin and pod angles of the six regular-wave cases."""
     plt = headless_pyplot()
@@ -27,13 +38,8 @@ def figure_regular(traces: dict, out: Path, switch_on: float) -> list[str]:
         ax[3].set_xlabel("time [s]")
         for a in ax:
             a.axvline(switch_on, color="k", lw=0.6, ls="--")
-            a.grid(True, alpha=0.3)
         fig.suptitle(f"Fig. {number}: regular beam waves 1 m, 0.3 rad/s, {speed:g} kn, LQR on {' + '.join(acts)} (on at {switch_on:g} s)")
-        fig.tight_layout()
-        name = f"fig{number}_regular_{speed:g}kn_{'_'.join(acts)}.png"
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        names.append(name)
+        names.append(_save(fig, ax, out, f"fig{number}_regular_{speed:g}kn_{'_'.join(acts)}.png"))
     return names
 
 
@@ -49,12 +55,8 @@ def figure_irregular(result: dict, traces: dict, out: Path, tag: str) -> list[st
     ax.set_xlabel("frequency [rad/s]")
     ax.set_ylabel("|w11(jw)| [-]")
     ax.set_title(f"Fig. 18: roll weight of the four cases ({result['sea']})")
-    ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    names.append(f"fig18_weights_{tag}.png")
-    fig.savefig(out / names[-1], dpi=110)
-    plt.close(fig)
+    names.append(_save(fig, ax, out, f"fig18_weights_{tag}.png"))
 
     def panel(keys, title, name, window):
         fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -67,14 +69,9 @@ def figure_irregular(result: dict, traces: dict, out: Path, tag: str) -> list[st
         ax[0].set_ylabel("roll [deg]")
         ax[1].set_ylabel("yaw [deg]")
         ax[1].set_xlabel("time [s]")
-        for a in ax:
-            a.grid(True, alpha=0.3)
         ax[0].legend(loc="upper left", fontsize=8)
         fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        names.append(name)
+        names.append(_save(fig, ax, out, name))
 
     sea = result["sea"]
     panel(["none", "nominal", "roll_peak", "wave_peak", "wave_peak_low"], f"Fig. 19: weighting cases, 23 kn, {sea} (200-300 s)",
@@ -101,12 +98,6 @@ def figure_pod_rate(rows: list[dict], traces: dict, out: Path, tag: str, sea: st
     ax[1].set_ylabel("roll [deg]")
     ax[2].set_ylabel("pod rate [deg/s]")
     ax[2].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(True, alpha=0.3)
     ax[1].legend(loc="upper left", fontsize=8)
     fig.suptitle(f"Fig. 22: pod turning rate, FW-LQR on pods (gain for omega_d 3 rad/s), 7 kn, {sea}, first seed", fontsize=10)
-    fig.tight_layout()
-    name = f"fig22_pod_rate_{tag}.png"
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
-    return [name]
+    return [_save(fig, ax, out, f"fig22_pod_rate_{tag}.png")]
