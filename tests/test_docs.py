@@ -333,7 +333,7 @@ class Plan:
 def plan(refs: list[Ref]) -> Plan:
     p = Plan([], [], [])
     phony, variables = _makefile()
-    markers = {m.split(":")[0] for m in _pyproject()["tool"]["pytest"]["ini_options"]["markers"]}
+    markers = _markers()
 
     def script(ref, path, args):
         if not (REPO / path).is_file():
@@ -392,7 +392,7 @@ def plan(refs: list[Ref]) -> Plan:
             if w[1] not in ("scheduler", "worker"):
                 p.errors.append(f"{ref} (dask has no command {w[1]})")
         elif w[0] == "pip":
-            extras = set(_pyproject()["project"]["optional-dependencies"])
+            extras = _extras()
             for a in w[2:]:
                 for extra in re.findall(r"\[([\w,]+)\]", a):
                     if not set(extra.split(",")) <= extras:
@@ -400,11 +400,20 @@ def plan(refs: list[Ref]) -> Plan:
     return p
 
 
-@lru_cache(maxsize=None)
-def _pyproject() -> dict:
-    import tomllib
+def _pyproject_section(name: str) -> str:
+    """The text of one ``[name]`` table of pyproject.toml (read as text: tomllib is Python 3.11+)."""
+    text = (REPO / "pyproject.toml").read_text()
+    return re.search(rf"^\[{re.escape(name)}\]\n(.*?)(?=^\[|\Z)", text, re.M | re.S).group(1)
 
-    return tomllib.loads((REPO / "pyproject.toml").read_text())
+
+def _markers() -> set[str]:
+    """pytest's registered markers."""
+    return set(re.findall(r'^\s*"(\w+):', _pyproject_section("tool.pytest.ini_options"), re.M))
+
+
+def _extras() -> set[str]:
+    """The optional-dependency groups (``pip install -e '.[name]'``)."""
+    return set(re.findall(r"^(\w+)\s*=", _pyproject_section("project.optional-dependencies"), re.M))
 
 
 def _config_errors(path: str, parsed: dict) -> list[str]:
