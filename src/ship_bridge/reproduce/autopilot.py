@@ -62,7 +62,7 @@ def _interpretations(time_scale: float) -> dict[str, tuple[float, float]]:
 RUDDER_WINDOWS = ((100.0, 200.0), (200.0, 300.0), (300.0, 400.0))
 
 
-def rudder_ranges(tr, windows=RUDDER_WINDOWS) -> list[dict[str, float]]:
+def rudder_ranges(tr, windows: tuple[tuple[float, float], ...] = RUDDER_WINDOWS) -> list[dict]:
     """Range of the rudder angle and of its command in each window of one run [deg] (windows past the run are left out)."""
     out = []
     for lo, hi in windows:
@@ -246,7 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     vessel = load_vessel("ore_carrier")
     if args.sweep:
         result = sweep(vessel, args.sweep, args.sweep_step, args.duration, args.turn_rate)
-        print(json.dumps(result, indent=2)) if args.json else print_sweep(result, args.sweep_step, args.turn_rate)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print_sweep(result, args.sweep_step, args.turn_rate)
         return 0
     e, h = load_gains(args.energy_gains), load_gains(args.heading_gains)
     designs = {"heading": (h.kp, h.kd), "energy": (e.kp, e.kd)}
