@@ -57,6 +57,23 @@ def _interpretations(time_scale: float) -> dict[str, tuple[float, float]]:
     }
 
 
+#: Windows after the 30 deg change where the rudder's swing is reported [s]: the high-gain heading-only design keeps
+#: working the steering gear's backlash long after the turn.
+RUDDER_WINDOWS = ((100.0, 200.0), (200.0, 300.0), (300.0, 400.0))
+
+
+def rudder_ranges(tr, windows: tuple[tuple[float, float], ...] = RUDDER_WINDOWS) -> list[dict]:
+    """Range of the rudder angle and of its command in each window of one run [deg] (windows past the run are left out)."""
+    out = []
+    for lo, hi in windows:
+        keep = (tr.t >= lo) & (tr.t < hi)
+        if keep.any():
+            rud, cmd = np.degrees(tr.rudder[..., keep].ravel()), np.degrees(tr.rudder_command[..., keep].ravel())
+            out.append({"from_s": lo, "to_s": hi, "rudder_deg": (float(rud.min()), float(rud.max())),
+                        "command_deg": (float(cmd.min()), float(cmd.max()))})
+    return out
+
+
 def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
     p = vessel.params
     tr = simulate(vessel, np.atleast_1d(kp), np.atleast_1d(kd), [(0.0, COURSE)], duration)
@@ -76,6 +93,7 @@ def _metrics_30(vessel, kp, kd, duration, **kw) -> dict[str, np.ndarray]:
         "J_mean_deg2": integrand_deg2.mean(axis=-1),
         "J_integral_deg2_s": integrand_deg2.sum(axis=-1) * dt,
         "J_sum_samples_deg2": integrand_deg2.sum(axis=-1),
+        "_rudder_ranges": rudder_ranges(tr),
         "_traj": tr,
     }
 
@@ -162,6 +180,53 @@ def paper_like_heading(vessel, duration: float, energy_j: float, n: int = 80) ->
     }
 
 
+def _design(text: str) -> tuple[str, float, float]:
+    """``NAME`` of a gains file, or ``KP,KD`` [rad/rad, s]: ``(label, kp, kd)``."""
+    parts = text.split(",")
+    if len(parts) == 2:
+        try:
+            return text, float(parts[0]), float(parts[1])
+        except ValueError:
+            pass
+    g = load_gains(text)
+    return text, g.kp, g.kd
+
+
+def sweep(vessel, designs: list[tuple[str, float, float]], step_deg: float, duration: float,
+          turn_rate_deg_min: float | None = None) -> dict[str, dict]:
+    """Each design on every course change from 5 to 90 deg in ``step_deg`` steps, against the limits of eq. 9.
+
+    With ``turn_rate_deg_min`` the setpoint goes through the rate-limited course reference (T_ref 20 s, as
+    ``tune_autopilot.py --turn-rate``). Per design: the largest overshoot [deg], the smallest rise and settling
+    margins to the limits of :func:`ship_autopilot.tuning.time_limits` [s], each with its course change [deg], and
+    the sum of J (eq. 5) over the changes.
+    """
+    from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference
+
+    changes = np.arange(5.0, 90.0 + 1e-9, step_deg)
+    reference = None if turn_rate_deg_min is None else TurnRateReference(max_rate=turn_rate_deg_min * DEG_PER_MIN)
+    problem = tuning.TuningProblem(vessel, tuple(np.radians(changes)), duration=duration, reference=reference)
+    ev = tuning.evaluate(problem, np.array([d[1] for d in designs]), np.array([d[2] for d in designs]))
+    out = {}
+    for i, (label, kp, kd) in enumerate(designs):
+        over, rise, settle = np.degrees(ev.overshoot[:, i]), ev.rise_limit - ev.rise_time[:, i], ev.settling_limit - ev.settling_time[:, i]
+        out[label] = {"kp": kp, "kd_s": kd, "max_overshoot_deg": float(over.max()), "at_deg": float(changes[np.argmax(over)]),
+                      "min_rise_margin_s": float(rise.min()), "rise_at_deg": float(changes[np.argmin(rise)]),
+                      "min_settling_margin_s": float(settle.min()), "settling_at_deg": float(changes[np.argmin(settle)]),
+                      "sum_J": float(ev.energy_loss[:, i].sum())}
+    return out
+
+
+def print_sweep(result: dict[str, dict], step_deg: float, turn_rate_deg_min: float | None) -> None:
+    how = "setpoint steps" if turn_rate_deg_min is None else f"the course reference at {turn_rate_deg_min:g} deg/min, T_ref 20 s"
+    print(f"Course changes 5..90 deg in {step_deg:g} deg steps, {how}; margins to eq. 9's limits (grown beyond 30 deg)")
+    print(f"{'design':<22} {'kp':>8} {'kd[s]':>8} {'max Mp[deg]':>12} {'at':>4} {'min rise margin[s]':>19} {'at':>4} "
+          f"{'min settling margin[s]':>23} {'at':>4} {'sum J':>8}")
+    for label, r in result.items():
+        print(f"{label:<22} {r['kp']:8.3f} {r['kd_s']:8.1f} {r['max_overshoot_deg']:12.3f} {r['at_deg']:4.0f} {r['min_rise_margin_s']:19.3f} "
+              f"{r['rise_at_deg']:4.0f} {r['min_settling_margin_s']:23.1f} {r['settling_at_deg']:4.0f} {r['sum_J']:8.3f}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="reproduce.py autopilot", description="Paper 1 (autopilot, RCGA, energy loss): table, unit readings, Figs. 3-4.")
     ap.add_argument("--out", type=Path, default=Path("out/autopilot"), help="directory for the PNGs (default: out/autopilot)")
@@ -169,12 +234,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--heading-gains", default="heading_30", help="gains file of the heading-only design (default: heading_30)")
     ap.add_argument("--duration", type=float, default=tuning.TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    ap.add_argument("--sweep", nargs="+", metavar="GAINS", type=_design,
+                    help="instead: each design (a gains file's name, or KP,KD) on every course change from 5 to 90 deg, against eq. 9's limits")
+    ap.add_argument("--sweep-step", type=float, default=5.0, help="course-change step of --sweep [deg] (default 5)")
+    ap.add_argument("--turn-rate", type=float, help="--sweep through the rate-limited course reference at this rate of turn [deg/min]")
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     vessel = load_vessel("ore_carrier")
+    if args.sweep:
+        result = sweep(vessel, args.sweep, args.sweep_step, args.duration, args.turn_rate)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print_sweep(result, args.sweep_step, args.turn_rate)
+        return 0
     e, h = load_gains(args.energy_gains), load_gains(args.heading_gains)
     designs = {"heading": (h.kp, h.kd), "energy": (e.kp, e.kd)}
     ours = {k: _metrics_30(vessel, kp, kd, args.duration) for k, (kp, kd) in designs.items()}
@@ -194,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
 
     report = {
         "paper": PAPER,
-        "ours": {k: flat(v) | {"kp": designs[k][0], "kd_s": designs[k][1]} for k, v in ours.items()},
+        "ours": {k: flat(v) | {"kp": designs[k][0], "kd_s": designs[k][1], "rudder_ranges": v["_rudder_ranges"]} for k, v in ours.items()},
         "paper_gains": {k: flat(v) for k, v in paper_gains.items()},
         "definitions": definitions,
         "fig4_overshoots": fig4,
@@ -224,6 +300,10 @@ def main(argv: list[str] | None = None) -> int:
               f"kp={nn['kp']:.2f} kd={nn['kd_s']:.0f} s; J {nn['J_mean_rad']:.4f}) it saves {nn['saving_pct']:.1f} %; over the "
               f"{pl['designs']} grid designs with overshoot {PAPER_LIKE_BOX['overshoot_deg']} deg and rise {PAPER_LIKE_BOX['rise_time_s']} s: "
               f"{pl['saving_pct_range'][0]:.1f} to {pl['saving_pct_range'][1]:.1f} % (within the box, the faster the rise, the larger J)")
+    print("rudder angle (and its command) after the turn [deg]:")
+    for k in ("heading", "energy"):
+        print(f"  {k:<8} " + "; ".join(f"{w['from_s']:.0f}-{w['to_s']:.0f} s {w['rudder_deg'][0]:+.1f}..{w['rudder_deg'][1]:+.1f} "
+                                       f"({w['command_deg'][0]:+.1f}..{w['command_deg'][1]:+.1f})" for w in report["ours"][k]["rudder_ranges"]))
     print("J normalisations of ours (paper: 304343.9 heading, 288676.7 energy):")
     for k in ("heading", "energy"):
         oo = report["ours"][k]

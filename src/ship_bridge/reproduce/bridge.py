@@ -1,4 +1,4 @@
-"""Autopilot and stabilizer together, through the real node graph (issue 5's "working with the autopilot").
+"""Autopilot and stabilizer together, through the real node graph (paper 2's stabilizer working with paper 1's autopilot).
 
 Five lockstep runs of one sea (same seed), each a full bringup with its own processes and log:
 
@@ -204,7 +204,7 @@ def turn_budget(base: dict) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from ship_bridge.reproduce.roll import mean_sd
+    from ship_bridge.reproduce.roll_loop import mean_sd
 
     parser = argparse.ArgumentParser(prog="reproduce.py bridge", description=__doc__.split("\n")[0])
     parser.add_argument("--scenario", default="cruise_bridge_ss5", help="base scenario (its second setpoint is the course change)")
