@@ -19,3 +19,11 @@ track_limits:
   wheel_over_warning_s: 60.0
   end_of_track_warning_s: 120.0
   turn_margin_s: 120.0
+wave_filter:                    # the wave filter the autopilot steers through when it reads instruments (ship_autopilot.heading_filter)
+  nomoto_gain_1_s: 0.059          # identified from a 10/10 zigzag at 23 kn: scripts/identify.py --vessel cruise_ship --order 1
+  nomoto_time_constant_s: 25.6    # (K = 0.05895 +- 0.0003 1/s, T = 25.6 +- 0.5 s, fit 94.5 %)
+  wave_damping: 0.1               # Fossen (2011) ch. 11: 0.05-0.2
+  wave_heading_std_deg: 0.05      # our choice: a few times the wave-frequency yaw of sea state 5 (0.013 deg, docs/sensors.md)
+  yaw_acceleration_noise_deg_s1_5: 0.001 # our choice: measured in sea state 5 against 0.0003-0.01 (docs/sensors.md)
+  offset_walk_deg_per_sqrt_s: 0.01
+  peak_period_s: null             # the run's sea at encounter (calm water: no wave model)

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
+from ship_autopilot.heading_filter import HeadingFilter
 from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
 from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, check_route
@@ -123,10 +124,15 @@ class AutopilotCore:
     speed : float or None
         The ship's speed through the water [m/s], to check that a route's turns can be sailed
         (:func:`~ship_autopilot.track.check_route`); None: routes are not checked.
+    heading_filter : HeadingFilter or None
+        The wave filter :meth:`measured` steers through (None: the autopilot reads the heading and
+        rate it is given, :meth:`state`).
     """
 
     def __init__(self, gains: Optional[PDGains], steering_limit: float, config: AutopilotConfig = AutopilotConfig(),
-                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None):
+                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None,
+                 heading_filter: Optional[HeadingFilter] = None):
+        self.heading_filter = heading_filter
         self.gains = gains
         self.limit = steering_limit
         self.config = config
@@ -269,6 +275,24 @@ class AutopilotCore:
         self.last_command = command
         self._tick(now)
         return Reply(command=command, stamp_ns=stamp_ns, announce=announce, announce_ns=stamp_ns, cross_track=cross_track)
+
+    def measured(self, stamp_ns: int, heading: Optional[float], rate: Optional[float], steering: float,
+                 nav: Optional[Nav] = None) -> Reply:
+        """What the instruments give at ``stamp_ns``, through the wave filter: the command that answers it.
+
+        ``heading`` [rad] and ``rate`` [rad/s] as the compass and the rate-of-turn sensor give them, None
+        for no new value; ``steering``: the steering angle the actuator has now [rad]. The PD steers on
+        the filter's low-frequency heading and yaw rate (:meth:`state`); without a filter, on the
+        values given (a missing one: the held command, as an invalid state).
+        """
+        if self.heading_filter is None:
+            if heading is None or rate is None:
+                return self.invalid_state(stamp_ns, "no new heading or rate measurement")
+            return self.state(stamp_ns, heading, rate, nav)
+        estimate = self.heading_filter.measure(stamp_ns, heading, rate, steering)
+        if estimate is None:
+            return self.invalid_state(stamp_ns, "no heading measured yet")
+        return self.state(stamp_ns, estimate[0], estimate[1], nav)
 
     def invalid_state(self, stamp_ns: int, reason: str) -> Reply:
         """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""

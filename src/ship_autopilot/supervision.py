@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ship_autopilot.heading_filter import WaveFilterSettings
 from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.track import LosParams, TrackLimits
 from ship_base.alarms import AlarmName, AlarmPanel, Level
@@ -43,6 +44,9 @@ class AutopilotConfig:
         Sim seconds without a valid gyro state before the alarm and midships.
     rejected_clear : float
         Sim seconds without a rejected input before that alarm clears.
+    wave_filter : WaveFilterSettings or None
+        The wave filter the autopilot steers through when it reads instruments (not the plant's true
+        state); None: it reads the instruments' values directly.
     """
 
     turn_rate: Optional[TurnRateReference] = setting("turn_rate", default=None)
@@ -51,6 +55,7 @@ class AutopilotConfig:
     off_heading_limit: float = setting("off_heading_limit_deg", scale=DEG, lo=5.0, hi=30.0, expect="an off-heading alarm limit in deg", default=10.0 * DEG)
     gyro_timeout: float = setting("gyro_timeout_s", lo=0.0, hi=600.0, lo_open=True, expect="a gyro timeout in s", default=2.0)
     rejected_clear: float = setting("rejected_clear_s", lo=0.0, hi=3600.0, lo_open=True, expect="a time in s", default=10.0)
+    wave_filter: Optional[WaveFilterSettings] = setting("wave_filter", default=None)
 
 
 @dataclass
