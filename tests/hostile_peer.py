@@ -51,8 +51,9 @@ def wait_matched(node, pub, n: int = 1, timeout: float = 30.0) -> None:
         rclpy.spin_once(node, timeout_sec=0.02)
 
 
-def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0) -> None:
-    """Until the nodes ``names`` read ``pub``'s topic and every reader of the topic has matched ``pub``.
+def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0, any_of: tuple[str, ...] = ()) -> None:
+    """Until the nodes ``names`` (and one of ``any_of``, if given) read ``pub``'s topic and every reader of the topic has
+    matched ``pub``.
 
     A count alone can be met by the wrong readers (a subscription of this peer's own, just
     destroyed, still counted): then a volatile burst misses a reader that matched late.
@@ -60,7 +61,8 @@ def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0) -> No
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         readers = node.get_subscriptions_info_by_topic(pub.topic_name)
-        if set(names) <= {r.node_name for r in readers} and pub.get_subscription_count() >= len(readers):
+        found = {r.node_name for r in readers}
+        if set(names) <= found and (not any_of or found & set(any_of)) and pub.get_subscription_count() >= len(readers):
             return
         rclpy.spin_once(node, timeout_sec=0.02)
     raise SystemExit(f"{pub.topic_name}: {names} not all matched within {timeout:g} s")
@@ -247,7 +249,8 @@ def copy(node, seconds: float) -> dict:
     pubs = {t: node.create_publisher(JointState, t, KEPT) for t in ("/autopilot/rudder_command", "/stabilizer/command", "/ship/state")}
     for t in ("/autopilot/rudder_command", "/stabilizer/command"):
         wait_readers(node, pubs[t], ("plant", "recorder"))
-    wait_readers(node, pubs["/ship/state"], ("autopilot", "recorder"))
+    # the state's reader for the autopilot: the autopilot itself, or the sensors node in a run with sensors
+    wait_readers(node, pubs["/ship/state"], ("recorder",), any_of=("autopilot", "sensors"))
     states: list[JointState] = []
     node.create_subscription(JointState, "/ship/state", states.append, DEFAULT)
     sent = {t: 0 for t in pubs}

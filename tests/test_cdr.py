@@ -73,3 +73,31 @@ def test_oversized_and_foreign_payloads_are_refused_unread():
     many = b"\x00\x01\x00\x00" + b"\x00" * 8 + (1).to_bytes(4, "little") + b"\x00" * 4 + (10**6).to_bytes(4, "little")
     with pytest.raises(cdr.CdrError, match="1000000 entries"):
         cdr.decode_joint_state(many)
+
+
+def test_the_sensor_messages_deserialize_to_their_fields():
+    from geometry_msgs.msg import TwistWithCovarianceStamped
+    from sensor_msgs.msg import Imu, NavSatFix
+
+    imu = deserialize_message(cdr.encode_imu(2_500_000_000, "g/base_link_frd", (0.1, 0.2, 0.3, 0.9), range(9), (1.0, 2.0, 3.0),
+                                             range(10, 19), (4.0, 5.0, 6.0), range(20, 29)), Imu)
+    assert C.stamp_ns(imu.header.stamp) == 2_500_000_000 and imu.header.frame_id == "g/base_link_frd"
+    assert (imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w) == (0.1, 0.2, 0.3, 0.9)
+    assert list(imu.orientation_covariance) == list(range(9)) and list(imu.linear_acceleration_covariance) == list(range(20, 29))
+    assert (imu.angular_velocity.z, imu.linear_acceleration.x) == (3.0, 4.0) and list(imu.angular_velocity_covariance) == list(range(10, 19))
+    for frame in ("", "ab", "abc", "g/base_link_frd"):  # the status fields' alignment after strings of every length
+        fix = deserialize_message(cdr.encode_nav_sat_fix(7, frame, -1, 1, 52.5, 3.9, math.nan, range(9), 2), NavSatFix)
+        assert (fix.header.frame_id, fix.status.status, fix.status.service, fix.latitude, fix.longitude) == (frame, -1, 1, 52.5, 3.9)
+        assert math.isnan(fix.altitude) and list(fix.position_covariance) == list(range(9)) and fix.position_covariance_type == 2
+    tw = deserialize_message(cdr.encode_twist_with_covariance(9, "x", (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), range(36)),
+                             TwistWithCovarianceStamped)
+    assert (tw.twist.twist.linear.y, tw.twist.twist.angular.z) == (2.0, 6.0) and list(tw.twist.covariance) == list(range(36))
+
+
+def test_the_sensor_messages_are_rclpys_bytes_up_to_padding():
+    """rclpy's serializer writes the same bytes where no padding lies between the fields (it leaves padding uninitialised)."""
+    from geometry_msgs.msg import TwistWithCovarianceStamped
+
+    msg = deserialize_message(cdr.encode_twist_with_covariance(9, "abc", (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), range(36)),
+                              TwistWithCovarianceStamped)
+    assert serialize_message(msg) == cdr.encode_twist_with_covariance(9, "abc", (1.0, 2.0, 3.0), (4.0, 5.0, 6.0), range(36))

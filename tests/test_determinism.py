@@ -73,3 +73,27 @@ def test_two_runs_with_one_seed_give_identical_logs(tmp_path, module_domain):
         assert [d for _, d in a[topic]] == [d for _, d in b[topic]], f"payloads differ on {topic}"
     assert len({d for _, d in a[T.RUDDER_COMMAND.name]}) > steps // 2  # the runs did steer: the comparison has content
 
+
+
+def test_with_sensors_the_graph_steers_as_the_rosfree_loop_to_the_bit(tmp_path, module_domain):
+    """With the ore carrier's instruments and the wave filter: the lockstep graph (plant, sensors node, autopilot) gives
+    the rudder of :func:`ship_bridge.sensor_loop.sail` at every state, so a run with sensors repeats to the bit too."""
+    import numpy as np
+
+    from ship_bridge.bag import read_messages
+    from ship_bridge.sensor_loop import Case, case_record
+    from ship_msgs.convert import read_joint_state
+    from ship_sensors.suite import load_suite
+
+    mapping = dict(vessel="ore_carrier", duration_s=DURATION, seed=11, initial_heading_deg=350.0, sensors="ore_carrier",
+                   setpoints=[dict(time_s=0.0, course_deg=5.0), dict(time_s=10.0, course_deg=355.0)],
+                   yaw_disturbance=dict(std_deg_s=0.1, correlation_time_s=5.0))
+    s = run_scenario(mapping, log_dir=tmp_path / "logs", timeout=120, domain_id=module_domain).check().summary
+    assert s["plant"]["controller_timeouts"] == {"autopilot": 0} and s["plant"]["rejected_commands"] == 0
+    states = [read_joint_state(m)[1] for _, _, m in read_messages(s["log"], [T.STATE.name])]
+    graph = np.array([j["rudder"][0] for j in states])
+    record, _ = case_record(Case(mapping, suite=load_suite("ore_carrier"), filtered=True), seed=11)
+    assert graph.size == record.steering.size == int(DURATION / 0.1) + 1
+    assert np.array_equal(graph, record.steering)
+    assert np.ptp(graph) > 0.1  # it did steer: the comparison has content
+    assert sum(1 for _ in read_messages(s["log"], [T.MEASUREMENTS.name])) == graph.size

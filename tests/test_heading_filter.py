@@ -49,12 +49,12 @@ def _core(heading_filter=None) -> AutopilotCore:
     return AutopilotCore(load_gains("default"), info.steering_limit, AutopilotConfig(), info.sample_period, heading_filter=heading_filter)
 
 
-def test_measured_without_a_filter_is_the_state_and_a_missing_value_holds_the_command():
+def test_measured_without_a_filter_is_the_state_on_the_instruments_last_values():
     a, b = _core(), _core()
-    for k, (psi, r) in enumerate([(0.01, 0.001), (6.27, -0.002), (0.02, 0.0005)]):
+    assert a.measured(0, None, 0.001, steering=0.0).command == 0.0 and a.rejected == 0  # no heading yet: the held command
+    for k, (psi, r) in enumerate([(0.01, 0.001), (6.27, -0.002), (0.02, 0.0005)], start=1):
         assert a.measured(k * NS // 10, psi, r, steering=0.0) == b.state(k * NS // 10, psi, r)
-    held = a.measured(3 * NS // 10, None, 0.001, steering=0.0)
-    assert held.command == a.last_command and a.rejected == 1
+    assert a.measured(4 * NS // 10, None, 0.003, steering=0.0) == b.state(4 * NS // 10, 0.02, 0.003)  # the compass's last value
 
 
 def _filter() -> WaveFilter:

@@ -115,7 +115,8 @@ class Watcher:
 def session(tmp_path_factory):
     """The whole hostile session on one graph; returns what each attack sent and what the graph did."""
     tmp = tmp_path_factory.mktemp("hostile")
-    graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, restart=True).start()
+    graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, restart=True,
+                      extra=["--sensors", "ideal"]).start()  # the true state: the autopilot reads /ship/state, which these attack
     out: dict = {"tmp": tmp}
     with client_context(graph) as context:
         watcher = Watcher(context)

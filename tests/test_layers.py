@@ -1,4 +1,4 @@
-"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- {ship_sim, ship_sensors} <- {ship_autopilot, roll_stabilizer} <- ship_bridge.
+"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- ship_sim <- ship_sensors <- {ship_autopilot, roll_stabilizer} <- ship_bridge.
 
 Every import of every module under ``src/`` is read from its syntax tree, lazy imports inside
 functions included. An arrow to a package of the same or a higher layer fails, and so does ROS in
@@ -19,7 +19,8 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 #: Layer of each package; a module may import packages of lower layers only (and its own package).
-LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_sim": 2, "ship_sensors": 2, "ship_autopilot": 3, "roll_stabilizer": 3,
+#: (ship_sensors between the plant and the controllers: its node reads the plant's vessel and run file; the autopilot uses its wave filter.)
+LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_sim": 2, "ship_sensors": 2.5, "ship_autopilot": 3, "roll_stabilizer": 3,
           "ship_bridge": 4}
 #: What only a node (or the application) may import: ROS itself, its message packages, and ship_msgs' ROS side.
 ROS = ("rclpy", "rosidl", "builtin_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "diagnostic_msgs", "nav_msgs",

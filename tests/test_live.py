@@ -88,6 +88,9 @@ def live(tmp_path_factory):
     with client_context(graph) as context:
         bridge = Bridge(context, RTF)
         bridge.until(lambda: bridge.t > 1.0, 60, "the graph's first second")
+        # the graph's introspection from outside: which topics each node subscribes to (ros2 node info)
+        out["subscribed"] = {n: {t for t, _ in bridge.node.get_subscriber_names_and_types_by_node(n, "/")}
+                             for n in (T.AUTOPILOT, T.SENSORS)}
         out["foxglove"] = foxglove_client(port, [T.STATE.name, T.HEADING_DEG.name], 5)
         proc = subprocess.run([*PEER, "order", str(ORDER)], capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr[-2000:]
@@ -179,7 +182,8 @@ def test_a_one_shot_order_with_the_default_wait_is_steered_and_the_turn_meets_pa
     from ship_autopilot.metrics import step_metrics
 
     summary = live["result"].check().summary
-    changes = [c for c in summary["course_changes"] if abs(c["change_deg"]) > 1e-6]
+    # the autopilot engages on the heading its compass gives (the settle-point error off the true 000): no order
+    changes = [c for c in summary["course_changes"] if abs(c["change_deg"]) > 1.0]
     assert len(changes) == 1 and changes[0]["to_deg"] == pytest.approx(ORDER)  # taken once, from the log
     t0 = changes[0]["t0_s"]
     end = min(t for _, _, _, t in live["set"])  # the turn, up to the first parameter change
@@ -203,15 +207,22 @@ def test_copies_of_the_graphs_frame_id_and_stamps_are_refused_on_the_cruise_ship
     assert sent[T.RUDDER_COMMAND.name] > 10 and sent[T.STATE.name] > 10
     plant = summary["nodes"][T.PLANT]
     assert plant["rejected_by_reason"]["unauthenticated"] == sent[T.RUDDER_COMMAND.name] + sent[T.STABILIZER_COMMAND.name]
-    for role in (T.AUTOPILOT, T.STABILIZER):  # every forged state refused by each controller
+    for role in (T.SENSORS, T.STABILIZER):  # every forged state refused by each of its readers
         assert summary["nodes"][role]["foreign_inputs"] == sent[T.STATE.name], role
     log = _log(live)
     for topic in (T.RUDDER_COMMAND, T.STABILIZER_COMMAND, T.STATE):
         assert sum(1 for _ in read_raw(log, [T.REFUSED_PREFIX + topic.name])) == sent[topic.name], topic.name
     alarms = {n for _, _, m in read_messages(log, [T.DIAGNOSTICS.name]) for n, _, _ in C.read_diagnostics(m)}
-    assert {"plant/foreign_input", "autopilot/foreign_input", "stabilizer/foreign_input"} <= alarms
+    assert {"plant/foreign_input", "sensors/foreign_input", "stabilizer/foreign_input"} <= alarms
     roll = summary["roll"]
     assert roll["max_abs_deg"] < 3.0, roll  # the forged 20 deg of pod never reached the pods
+
+
+def test_the_default_bridges_autopilot_reads_the_instruments_not_the_true_state(live):
+    subscribed = live["subscribed"]
+    assert T.MEASUREMENTS.name in subscribed[T.AUTOPILOT] and T.STATE.name not in subscribed[T.AUTOPILOT]
+    assert T.STATE.name in subscribed[T.SENSORS]  # the sensors node reads the truth for it
+    assert sum(1 for _ in read_raw(_log(live), [T.MEASUREMENTS.name])) > 100  # and the log keeps what it read
 
 
 def test_bad_values_are_refused_with_their_reason(live):

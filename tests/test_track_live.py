@@ -38,7 +38,7 @@ LIMIT = 150.0  # m: config/autopilot/default.yaml's track_limits (the default)
 @pytest.fixture(scope="module")
 def track(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("track")
-    graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF).start()
+    graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, extra=["--sensors", "ideal"]).start()  # the true state
     out: dict = {}
     with client_context(graph) as context:
         bridge = Bridge(context, RTF)

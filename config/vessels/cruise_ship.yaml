@@ -7,6 +7,7 @@ bridge:                           # what sails with this ship unless a scenario 
   autopilot: cruise               # limited rate of turn (config/autopilot)
   stabilizer: bridge              # FW-LQR on fins and pods, sharing the pods with the autopilot
   live_sea: ss5                   # make live: paper 2's sea state 5, beam seas
+  sensors: cruise_ship            # make live: the autopilot reads these instruments (config/sensors), not the true state
 hull:
   length_m: 243.0                 # paper: Lpp ~ 243 m
   beam_m: 35.0                    # typical of 240-250 m cruise ships (B/L ~ 0.144)

@@ -7,6 +7,7 @@ bridge:            # what sails with this ship unless a scenario says otherwise 
   controllers: [autopilot]
   gains: default             # RCGA energy-optimal PD for 5-90 deg course changes (config/gains)
   autopilot: default         # setpoint stepped as in paper 1
+  sensors: ore_carrier       # live runs: the autopilot reads these instruments (config/sensors), not the true state
 length_m: 300.0
 speed_m_s: 7.0
 nomoto:            # non-dimensional by L/U (Table 2)

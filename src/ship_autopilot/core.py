@@ -133,6 +133,8 @@ class AutopilotCore:
                  sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None,
                  heading_filter: Optional[HeadingFilter] = None):
         self.heading_filter = heading_filter
+        self._measured_heading: Optional[float] = None  # the instruments' last values (read directly without a filter)
+        self._measured_rate: Optional[float] = None
         self.gains = gains
         self.limit = steering_limit
         self.config = config
@@ -151,6 +153,7 @@ class AutopilotCore:
         self.speed = speed
         self.track: Optional[TrackPilot] = None
         self._track_started = False  # the first state of a new route is still to come
+        self._guided_ns: Optional[int] = None  # stamp of the last position track control steered by
         if gains is None:
             self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
 
@@ -214,6 +217,7 @@ class AutopilotCore:
         self._clear_track_alarms("new route")
         self.track = TrackPilot(route, params, self.config.track_limits, panel=self.panel)
         self._track_started = True
+        self._guided_ns = None
         return Reply()
 
     def _leave_track(self, why: str) -> None:
@@ -229,7 +233,10 @@ class AutopilotCore:
         assert self.track is not None
         cog = math.atan2(nav.east_dot, nav.north_dot) % (2 * math.pi)
         sog = math.hypot(nav.north_dot, nav.east_dot)
-        d = self.track.update(now, nav.north, nav.east, cog, sog, self.dt)
+        # the periods since the last position: one with the plant's state, a GNSS receiver's second with the instruments'
+        periods = 1 if self._guided_ns is None else max(1, round((self.now_ns - self._guided_ns) / (self.dt * NS)))
+        self._guided_ns = self.now_ns
+        d = self.track.update(now, nav.north, nav.east, cog, sog, self.dt * periods)
         announce = None
         if d.switched or self._track_started:
             announce = self.track.route.leg(d.leg).alpha % (2 * math.pi)
@@ -283,16 +290,28 @@ class AutopilotCore:
         ``heading`` [rad] and ``rate`` [rad/s] as the compass and the rate-of-turn sensor give them, None
         for no new value; ``steering``: the steering angle the actuator has now [rad]. The PD steers on
         the filter's low-frequency heading and yaw rate (:meth:`state`); without a filter, on the
-        values given (a missing one: the held command, as an invalid state).
+        instruments' last values (before the instruments have given them: the held command).
         """
+        if heading is not None:
+            self._measured_heading = heading
+        if rate is not None:
+            self._measured_rate = rate
         if self.heading_filter is None:
-            if heading is None or rate is None:
-                return self.invalid_state(stamp_ns, "no new heading or rate measurement")
-            return self.state(stamp_ns, heading, rate, nav)
+            if self._measured_heading is None or self._measured_rate is None:
+                return self._unmeasured(stamp_ns)
+            return self.state(stamp_ns, self._measured_heading, self._measured_rate, nav)
         estimate = self.heading_filter.measure(stamp_ns, heading, rate, steering)
         if estimate is None:
-            return self.invalid_state(stamp_ns, "no heading measured yet")
+            return self._unmeasured(stamp_ns)
         return self.state(stamp_ns, estimate[0], estimate[1], nav)
+
+    def _unmeasured(self, stamp_ns: int) -> Reply:
+        """A state before the instruments gave a heading (their latency at the start): answered with the held command."""
+        verdict = self.timeline.check(stamp_ns)
+        if not verdict.accepted:
+            return self._off_timeline(verdict.reason)
+        self.now_ns = stamp_ns
+        return Reply(command=self.last_command, stamp_ns=stamp_ns)
 
     def invalid_state(self, stamp_ns: int, reason: str) -> Reply:
         """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""

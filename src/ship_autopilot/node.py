@@ -75,11 +75,15 @@ class AutopilotNode:
     settings : dict, optional
         The run-time mapping (:func:`ship_autopilot.core.settings_mapping`): its settings become ROS
         parameters (:data:`PARAMS`); None: no parameters (tests).
+    measured : bool
+        Read the instruments (``/sensors/measurements``, through the core's wave filter) instead of the
+        plant's true ``/ship/state``.
     context : rclpy.Context, optional
     """
 
     def __init__(self, core: AutopilotCore, steering_joint: str, graph_id: str, key: LinkKey, wait_for: Sequence[str] = (),
-                 wait_for_course: bool = False, controllers: Sequence[str] = (T.AUTOPILOT,), settings: Optional[dict] = None, context=None):
+                 wait_for_course: bool = False, controllers: Sequence[str] = (T.AUTOPILOT,), settings: Optional[dict] = None,
+                 measured: bool = False, context=None):
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
@@ -113,6 +117,7 @@ class AutopilotNode:
             params.declare_info(self.node, "graph_id", graph_id, "this graph's identity (frame_id prefix)")
         self.wait_for = tuple(wait_for)
         self.wait_for_course = wait_for_course
+        self._input = (T.MEASUREMENTS, self._on_measurement) if measured else (T.STATE, self._on_state)
         self._state_sub = None
         self._listen_timer = self.node.create_timer(0.02, self._maybe_listen, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._maybe_listen()
@@ -126,7 +131,7 @@ class AutopilotNode:
             return
         matched = rosenv.readers_present(self.pub_command, self.node, self.wait_for)
         if self.core.may_listen(time.monotonic(), matched, waiting=self.wait_for_course):
-            self._state_sub = rosenv.subscribe(self.node, T.STATE, self._on_state, raw=True)
+            self._state_sub = rosenv.subscribe(self.node, *self._input, raw=True)
             self._listen_timer.cancel()
 
     def _send(self, reply: Reply) -> None:
@@ -210,6 +215,34 @@ class AutopilotNode:
                 nav = Nav(north, east, north_dot, east_dot)
         self._send(self.core.state(ns, heading, rate, nav))
 
+    def _on_measurement(self, data: bytes) -> None:
+        """The instruments' readout (signed): heading, rate of turn and the steering angle; position and velocity over ground."""
+        self.cpu.tick()
+        steering = self.joint[0]
+        try:
+            ns, _, joints = self.conv.parse_joint_state(data, required=(steering,), key=self.key, topic=T.MEASUREMENTS.name)
+            value = lambda name: joints[name][0] if name in joints else None  # noqa: E731  (absent: no new value)
+            heading, rate = value("heading"), value("rate_of_turn")
+            if heading is not None and not 0.0 <= heading < 2 * math.pi:
+                raise self.conv.InvalidMessage(f"heading {heading!r} rad is not within 0..2 pi")
+        except self.conv.Unauthenticated as exc:
+            self.foreign += 1
+            self.core.foreign_input(T.MEASUREMENTS.name, str(exc), self.foreign)
+            self._warn(f"refused measurements: {exc}")
+            self._send(Reply())
+            return
+        except self.conv.InvalidMessage as exc:
+            sec, nanosec, _ = self.conv.cdr.header(data)
+            self._warn(f"rejected measurements: {exc}")
+            self._send(self.core.invalid_state(sec * NS + nanosec, str(exc)))
+            return
+        nav = None
+        fix = [value(n) for n in ("north", "east", "course_over_ground", "speed_over_ground")]
+        if None not in fix:
+            north, east, course, speed = fix
+            nav = Nav(north, east, speed * math.cos(course), speed * math.sin(course))
+        self._send(self.core.measured(ns, heading, rate, joints[steering][0], nav))
+
     def stats(self) -> dict:
         """What the autopilot saw, for bringup's summary."""
         return {"rejected": self.core.rejected, "foreign_inputs": self.foreign, "alarms_raised": dict(self.core.panel.raised_count),
@@ -263,6 +296,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ConfigError(f"{args.run}: route: refused by the autopilot ({spec.scenario.autopilot} settings): "
                                   f"{core.panel.active[AlarmName.REJECTED_INPUT].message}")
         settings = settings_mapping(spec.scenario.gains, spec.scenario.autopilot)
+        if spec.scenario.measured:  # the instruments: steer through the settings' wave filter on their noises and the run's sea
+            from ship_autopilot.heading_filter import build_filter, sea_peak_frequency
+            from ship_sensors.suite import load_suite
+
+            core.heading_filter = build_filter(core.config.wave_filter, load_suite(spec.scenario.sensors), info.sample_period,
+                                               sea_peak_frequency(spec.scenario.waves, info.speed))
     except ConfigError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2
@@ -271,7 +310,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     def make() -> AutopilotNode:
         ap = AutopilotNode(core, info.steering_joint, spec.graph_id, key, args.wait_for, wait_for_course=args.restarted,
-                           controllers=spec.scenario.controllers, settings=settings)
+                           controllers=spec.scenario.controllers, settings=settings, measured=spec.scenario.measured)
         if core.gains is not None:
             ap.log.info(f"gains kp={core.gains.kp:g} kd={core.gains.kd:g} s; steering {info.steering_joint} "
                         f"limit {math.degrees(info.steering_limit):g} deg")

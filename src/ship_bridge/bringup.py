@@ -368,7 +368,7 @@ def plan(args: argparse.Namespace) -> Plan:
         if value is not None:
             check_setting(cls, key, value, flag)  # by the setting it goes into, the message naming the flag
     for flag, value, folder in (("--scenario", args.scenario, "scenarios"), ("--vessel", None if args.scenario else args.vessel, "vessels"),
-                                ("--gains", args.gains, "gains")):
+                                ("--gains", args.gains, "gains"), ("--sensors", args.sensors, "sensors")):
         if value is not None:
             try:
                 resolve(value, folder)
@@ -396,8 +396,11 @@ def plan(args: argparse.Namespace) -> Plan:
     else:
         where = "--vessel:"
         mapping = complete({"vessel": args.vessel, "name": f"live_{args.vessel}", "seed": args.seed or 0}, where)
+        mapping["sensors"] = vessel_info(args.vessel).bridge.sensors  # the vessel's instruments (a scenario names its own)
     if args.gains:
         mapping["gains"] = args.gains
+    if args.sensors:
+        mapping["sensors"] = args.sensors
     if args.speed_kn is not None:
         mapping["speed_kn"] = args.speed_kn
     sea = sea_from_flags(args, None if args.scenario else vessel_info(args.vessel).bridge.live_sea)
@@ -474,6 +477,8 @@ def arguments() -> argparse.ArgumentParser:
     parser.add_argument("--live", action="store_true", help="run the scenario in real time instead of lockstep")
     parser.add_argument("--rtf", type=float, default=1.0, help="real-time factor of live runs (default 1)")
     parser.add_argument("--gains", help="autopilot gains name or path (default: the scenario's, else the vessel's)")
+    parser.add_argument("--sensors", help="the instruments the controllers read (config/sensors; ideal: the plant's true state; default: "
+                        "the scenario's, else the vessel's)")
     parser.add_argument("--log-dir", type=Path, default=rosenv.DEFAULT_LOG_DIR, help="where run directories go (default logs/)")
     parser.add_argument("--summary-json", type=Path, help="also write the summary as JSON to this path")
     parser.add_argument("--restart", action="store_true", help="restart a controller that dies (up to 3 times); it picks up the course in force")
@@ -530,6 +535,7 @@ def _run(args: argparse.Namespace, env: dict[str, str], claim: Claim, signals: S
         if not signals.caught:
             recorder = start(T.RECORDER, T.NODES[T.RECORDER], [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
             ctrl = [start(role, T.CONTROLLERS[role].module, node_args(p, role), env, ros_args(p)) for role in scenario.controllers]
+            ctrl += [start(T.SENSORS, T.NODES[T.SENSORS], node_args(p, T.SENSORS), env, ros_args(p))] if scenario.measured else []
             plant = start(T.PLANT, T.NODES[T.PLANT], node_args(p, T.PLANT), env, ros_args(p))
             children = [plant, *ctrl, recorder]
         taken = claim.result()

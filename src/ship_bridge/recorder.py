@@ -35,7 +35,8 @@ from ship_msgs.auth import LinkKey
 from ship_msgs.cdr import CdrError, encode_clock, header
 
 #: Types whose CDR payload starts with a ``std_msgs/Header`` (stamp, frame_id).
-HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry"}
+HEADER_FIRST = {"sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray", "nav_msgs/msg/Odometry", "sensor_msgs/msg/Imu",
+                "sensor_msgs/msg/NavSatFix", "geometry_msgs/msg/TwistWithCovarianceStamped"}
 #: Messages held until the graph's first state gives the recorder its time (a restarted recorder's first moments).
 MAX_EARLY = 10_000
 #: Largest message the recorder writes [bytes]; larger ones (far beyond the contract) are counted in its stats.

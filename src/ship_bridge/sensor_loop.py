@@ -1,7 +1,7 @@
 """The autopilot at sea, ROS-free: the plant, the instruments, the wave filter and the PD in one loop, and its figures.
 
 Each control period, in the lockstep graph's order: the plant's true state at t_k; the instruments
-(:class:`ship_sensors.suite.Instruments`) read the heading and the yaw rate, to which a
+(the sensors node's :class:`ship_sensors.readout.SensorsCore`) read the heading and the yaw rate, to which a
 wave-frequency yaw may be added that only the instruments see (:func:`wave_yaw`, for a hull
 model without wave loads); the autopilot's core answers what they give, through its wave filter
 (:meth:`ship_autopilot.core.AutopilotCore.measured`) or reading the instruments' last values
@@ -22,7 +22,8 @@ import numpy as np
 
 from ship_autopilot.core import AutopilotCore
 from ship_base.units import DEG, NS
-from ship_sensors.suite import Instruments, SensorSuite
+from ship_sensors.readout import SensorsCore
+from ship_sensors.suite import SensorSuite
 from ship_sim.signals import HarmonicSum, random_phase_process
 
 #: A reversal of the steering angle counts once the angle has moved this far back from its last turning point [rad].
@@ -64,7 +65,7 @@ def wave_yaw(spectrum, std: float, omega_max: float, components: int, seed: int)
             HarmonicSum(amplitude * process.omega, process.omega, process.phase + 0.5 * math.pi))
 
 
-def sail(scenario, vessel, info, autopilot: AutopilotCore, instruments: Optional[Instruments] = None,
+def sail(scenario, vessel, info, autopilot: AutopilotCore, instruments: Optional[SensorsCore] = None,
          wave: Optional[tuple[HarmonicSum, HarmonicSum]] = None, t_end: Optional[float] = None) -> SteeringRecord:
     """The run of ``scenario`` with the autopilot alone, through ``instruments`` (None: the truth).
 
@@ -75,9 +76,11 @@ def sail(scenario, vessel, info, autopilot: AutopilotCore, instruments: Optional
     vessel : ship_sim.vessel.Vessel
     info : ship_sim.vessel.VesselInfo
     autopilot : AutopilotCore
-        With a heading filter it steers on the filter's estimate; without, on the instruments' last values.
-    instruments : Instruments, optional
-        Their ``heading`` and ``rate_of_turn`` sensors are read.
+        With a heading filter it steers on the filter's estimate; without, on the instruments' last values
+        (:meth:`~ship_autopilot.core.AutopilotCore.measured`).
+    instruments : SensorsCore, optional
+        The sensors node's core, fed the state as the plant publishes it (position 0: heading mode needs
+        none); the autopilot reads its heading, rate of turn and steering angle, as on the graph.
     wave : (psi_w, psi_w') , optional
         A wave-frequency yaw [rad] and its rate [rad/s] that the instruments see on top of the plant's.
     """
@@ -104,14 +107,10 @@ def sail(scenario, vessel, info, autopilot: AutopilotCore, instruments: Optional
             seen_psi, seen_r = psi, r
             if wave is not None:
                 seen_psi, seen_r = psi + float(wave[0](t)), r + float(wave[1](t))
-            readings = instruments.step({"heading": np.array([seen_psi % (2.0 * math.pi)]), "rate_of_turn": np.array([seen_r])})
-            h, rot = readings["heading"], readings["rate_of_turn"]
-            if autopilot.heading_filter is not None:  # the filter takes new values only
-                reply = autopilot.measured(t_ns, float(h.value[0]) if h.fresh else None, float(rot.value[0]) if rot.fresh else None,
-                                           steering)
-            else:  # the PD reads the instruments' displays: the last value held
-                reply = autopilot.measured(t_ns, None if h.value is None else float(h.value[0]),
-                                           None if rot.value is None else float(rot.value[0]), steering)
+            joints = dict(zip(names, zip(position.tolist(), velocity.tolist())))
+            joints.update(yaw=(seen_psi % (2.0 * math.pi), seen_r), north=(0.0, 0.0), east=(0.0, 0.0))
+            seen = instruments.state(t_ns, joints).channels
+            reply = autopilot.measured(t_ns, seen.get("heading"), seen.get("rate_of_turn"), seen[info.steering_joint])
         course = autopilot.setpoint if autopilot.setpoint is not None else psi
         rows[k] = (t, psi, course, steering, float(velocity[i_steer]))
         if k == n:
@@ -186,6 +185,12 @@ class Case:
 
 def run_case(case: Case, seed: int) -> dict[str, float]:
     """The figures (:func:`figures`) of ``case`` with ``seed`` for the scenario's processes, the instruments and the wave yaw."""
+    record, rate_limit = case_record(case, seed)
+    return figures(record, case.window_start, rate_limit)
+
+
+def case_record(case: Case, seed: int) -> tuple[SteeringRecord, Optional[float]]:
+    """The run of ``case`` with ``seed`` (:func:`run_case`), and its steering gear's rate limit [rad/s] (None: none modelled)."""
     from ship_autopilot.heading_filter import build_filter, sea_peak_frequency
     from ship_autopilot.pd import load_gains
     from ship_autopilot.supervision import AutopilotConfig
@@ -205,7 +210,6 @@ def run_case(case: Case, seed: int) -> dict[str, float]:
         peak = 2.0 * math.pi / t0
     heading_filter = build_filter(config.wave_filter, case.suite, info.sample_period, peak) if case.filtered else None
     autopilot = AutopilotCore(load_gains(sc.gains), info.steering_limit, config, info.sample_period, heading_filter=heading_filter)
-    instruments = None if case.suite is None else Instruments(case.suite, info.sample_period, seed=seed)
-    record = sail(sc, vessel, info, autopilot, instruments, wave)
+    instruments = None if case.suite is None else SensorsCore(case.suite, info.sample_period, seed, info.speed, info.command_names)
     rate_limit = getattr(getattr(info.params, "steering", None), "rate_limit", None)  # the ore carrier's steering gear
-    return figures(record, case.window_start, rate_limit)
+    return sail(sc, vessel, info, autopilot, instruments, wave), rate_limit

@@ -52,13 +52,18 @@ def _put_doubles(out: bytearray, values: Sequence[float]) -> None:
         out += struct.pack(f"<{n}d", *values)
 
 
+def _header(ns: int, frame_id: str) -> bytearray:
+    """The encapsulation and a ``std_msgs/Header`` stamped ``ns`` [sim ns]."""
+    out = bytearray(_LE)
+    out += _TIME.pack(*divmod(int(ns), 1_000_000_000))
+    _put_string(out, frame_id)
+    return out
+
+
 def _header_and_count(ns: int, frame_id: str, n: int) -> bytearray:
     """A ``std_msgs/Header`` stamped ``ns`` [sim ns] and the count of the sequence that follows it (JointState's names,
     DiagnosticArray's statuses)."""
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
-    out = bytearray(_LE)
-    out += _TIME.pack(sec, nanosec)
-    _put_string(out, frame_id)
+    out = _header(ns, frame_id)
     out += b"\x00" * _pad(len(out) - 4, 4)
     out += _U32.pack(n)
     return out
@@ -199,16 +204,51 @@ def encode_odometry(ns: int, frame_id: str, child_frame_id: str, position: Seque
     ``position`` (x, y, z), ``orientation`` (x, y, z, w), ``linear`` and ``angular`` (x, y, z):
     fixed-size arrays of doubles, which CDR writes without a length.
     """
-    sec, nanosec = divmod(int(ns), 1_000_000_000)
-    out = bytearray(_LE)
-    out += _TIME.pack(sec, nanosec)
-    _put_string(out, frame_id)
+    out = _header(ns, frame_id)
     _put_string(out, child_frame_id)
     out += b"\x00" * _pad(len(out) - 4, 8)
     out += struct.pack("<7d", *position, *orientation)
     out += _ZERO_COVARIANCE
     out += struct.pack("<6d", *linear, *angular)
     out += _ZERO_COVARIANCE
+    return bytes(out)
+
+
+def _stamped(ns: int, frame_id: str) -> bytearray:
+    """A ``std_msgs/Header`` stamped ``ns`` [sim ns], padded to the doubles that follow it."""
+    out = _header(ns, frame_id)
+    out += b"\x00" * _pad(len(out) - 4, 8)
+    return out
+
+
+def encode_imu(ns: int, frame_id: str, orientation: Sequence[float], orientation_covariance: Sequence[float],
+               angular_velocity: Sequence[float], angular_velocity_covariance: Sequence[float],
+               linear_acceleration: Sequence[float], linear_acceleration_covariance: Sequence[float]) -> bytes:
+    """``sensor_msgs/msg/Imu`` stamped ``ns`` [sim ns]: quaternion (x, y, z, w), vectors (x, y, z), 3x3 covariances row-major."""
+    out = _stamped(ns, frame_id)
+    out += struct.pack("<4d9d3d9d3d9d", *orientation, *orientation_covariance, *angular_velocity, *angular_velocity_covariance,
+                       *linear_acceleration, *linear_acceleration_covariance)
+    return bytes(out)
+
+
+def encode_nav_sat_fix(ns: int, frame_id: str, status: int, service: int, latitude: float, longitude: float, altitude: float,
+                       position_covariance: Sequence[float], covariance_type: int) -> bytes:
+    """``sensor_msgs/msg/NavSatFix`` stamped ``ns`` [sim ns]: status (int8) and service (uint16), the position [deg, m],
+    its 3x3 covariance (ENU, row-major) and covariance type (uint8)."""
+    out = _header(ns, frame_id)
+    out += struct.pack("<b", status)
+    out += b"\x00" * _pad(len(out) - 4, 2)
+    out += struct.pack("<H", service)
+    out += b"\x00" * _pad(len(out) - 4, 8)
+    out += struct.pack("<3d9dB", latitude, longitude, altitude, *position_covariance, covariance_type)
+    return bytes(out)
+
+
+def encode_twist_with_covariance(ns: int, frame_id: str, linear: Sequence[float], angular: Sequence[float],
+                                 covariance: Sequence[float]) -> bytes:
+    """``geometry_msgs/msg/TwistWithCovarianceStamped`` stamped ``ns`` [sim ns]: vectors (x, y, z), 6x6 covariance row-major."""
+    out = _stamped(ns, frame_id)
+    out += struct.pack("<3d3d36d", *linear, *angular, *covariance)
     return bytes(out)
 
 

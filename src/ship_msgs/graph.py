@@ -25,7 +25,7 @@ from ship_msgs import topics as T
 
 def expected_publishers(controllers: Iterable[str]) -> dict[str, frozenset[str]]:
     """``{topic: node names that publish it}`` for the watched topics of a graph running ``controllers``."""
-    out = {T.STATE.name: frozenset({T.PLANT}), T.CLOCK.name: frozenset({T.PLANT})}
+    out = {T.STATE.name: frozenset({T.PLANT}), T.CLOCK.name: frozenset({T.PLANT}), T.MEASUREMENTS.name: frozenset({T.SENSORS})}
     for role, controller in T.CONTROLLERS.items():
         out[controller.command.name] = frozenset({role}) if role in controllers else frozenset()
     return out

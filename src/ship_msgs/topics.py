@@ -17,6 +17,8 @@ from typing import Any
 
 #: Roles of the processes in the graph (the nodes bringup starts).
 PLANT, AUTOPILOT, STABILIZER, RECORDER = "plant", "autopilot", "stabilizer", "recorder"
+#: The instruments' node: it reads the plant's true state and publishes what the ship's sensors give (a run with sensors).
+SENSORS = "sensors"
 
 #: Depth of the reader queues on topics outsiders may write (commands, setpoints) and of the recorder's:
 #: a burst is counted and logged, not dropped.
@@ -215,7 +217,7 @@ CLOCK = Topic(
     "states, and the plant publishes it only while an outside reader listens", "", "every control period, before the state of that instant", PER_STEP,
 )
 STATE = Topic(
-    "/ship/state", "sensor_msgs/msg/JointState", PLANT, (AUTOPILOT, STABILIZER, RECORDER),
+    "/ship/state", "sensor_msgs/msg/JointState", PLANT, (AUTOPILOT, STABILIZER, SENSORS, RECORDER),
     "name[i] is a degree of freedom or actuator the vessel models; position/velocity in SI: "
     "yaw = gyro heading psi [rad, 0..2pi, NED, clockwise from north] and psi_dot [rad/s]; "
     "rudder = rudder angle [rad, + to starboard turn] and rate [rad/s]; cruise ship adds roll "
@@ -299,6 +301,46 @@ ROLL_DEG = Topic(
     "roll angle, deg, + starboard down (human edge)", "", "once per sim second, where the vessel models roll",
 )
 
+MEASUREMENTS = Topic(
+    "/sensors/measurements", "sensor_msgs/msg/JointState", SENSORS, (AUTOPILOT, RECORDER),
+    "what the instruments give in this control period, for the controllers: name[i] a channel with a new value, "
+    "position[i] the value in SI: heading (gyro compass, rad 0..2pi), rate_of_turn (rad/s), roll (MRU, rad, + starboard "
+    "down), roll_rate (rad/s), north, east (GNSS, m in odom_ned), course_over_ground (rad 0..2pi), speed_over_ground "
+    "(m/s), speed_through_water (speed log, m/s); a channel without a new value (between samples, a dropout) is not "
+    "named; every message also names the actuators' angles (rudder; fin, pod: angle indicators, exact); header.stamp "
+    "= stamp of the state measured; effort = the link's tag",
+    BODY_FRAME, "one per /ship/state message (a run with sensors)", PER_STEP, signed=True,
+)
+IMU = Topic(
+    "/sensors/imu", "sensor_msgs/msg/Imu", SENSORS, (RECORDER,),
+    "REP-145 in the graph's NED/FRD frames: orientation = the body frame's attitude in odom_ned from the gyro compass "
+    "(heading) and the MRU (roll; pitch, which the plant does not model, read as 0), the last values held; "
+    "angular_velocity x = MRU roll rate, y = pitch rate (0), z = rate-of-turn sensor [rad/s]; covariances diagonal: "
+    "each sensor's configured error variance (bias, wander, noise and steps); linear_acceleration not measured "
+    "(linear_acceleration_covariance[0] = -1)",
+    BODY_FRAME, "every control period (a run with sensors)", PER_STEP,
+)
+NAV_SAT_FIX = Topic(
+    "/sensors/fix", "sensor_msgs/msg/NavSatFix", SENSORS, (RECORDER,),
+    "GNSS fix: latitude, longitude [deg, WGS84] of the measured north/east through the run's datum (ship_base.geodesy, "
+    "pymap3d); altitude not measured (NaN); position_covariance in ENU [m^2], diagonal known (east, north; up NaN); "
+    "status STATUS_FIX, service GPS; header.frame_id the receiver's (the body frame)",
+    BODY_FRAME, "at the receiver's rate (1 Hz), when a fix comes (none on a dropout)", PER_STEP,
+)
+GNSS_VELOCITY = Topic(
+    "/sensors/velocity_over_ground", "geometry_msgs/msg/TwistWithCovarianceStamped", SENSORS, (RECORDER,),
+    "GNSS course and speed over ground as a velocity: twist.linear x = north, y = east [m/s] (components in odom_ned, "
+    "header.frame_id the receiver's, as nmea_navsat_driver's vel); covariance of (x, y) from the course and speed "
+    "errors; the components not measured (z, angular) have variance -1",
+    BODY_FRAME, "at the receiver's rate (1 Hz), with each fix", PER_STEP,
+)
+SPEED_LOG = Topic(
+    "/sensors/speed_log", "geometry_msgs/msg/TwistWithCovarianceStamped", SENSORS, (RECORDER,),
+    "speed log: twist.linear.x = surge u through the water [m/s] in the body frame; its variance from the log's errors; "
+    "the components not measured have variance -1",
+    BODY_FRAME, "at the log's rate (1 Hz)", PER_STEP,
+)
+
 DIAGNOSTICS = Topic(
     "/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node", (RECORDER,),
     "alarms: status[i].name = <node>/<alarm> (off_heading, gyro_timeout, command_timeout, rejected_input, "
@@ -318,7 +360,8 @@ PARAMETER_EVENTS = Topic(
 #: Every topic of the contract, in the order the README lists them.
 TOPICS: tuple[Topic, ...] = (
     CLOCK, COURSE_SETPOINT, ROUTE, STATE, ODOMETRY, RUDDER_COMMAND, STABILIZER_COMMAND, COURSE_ORDER, SET_COURSE, WAVE_ELEVATION,
-    HEADING_DEG, RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, DIAGNOSTICS, PARAMETER_EVENTS,
+    HEADING_DEG, RUDDER_DEG, ROLL_DEG, COG_DEG, SOG_KN, XTE_M, MEASUREMENTS, IMU, NAV_SAT_FIX, GNSS_VELOCITY, SPEED_LOG,
+    DIAGNOSTICS, PARAMETER_EVENTS,
 )
 
 #: Joints the plant appends to every vessel's in ``/ship/state``: position [m] in odom_ned and velocity over ground [m/s].
@@ -394,7 +437,15 @@ CONTROLLERS: dict[str, Controller] = {
 }
 
 #: The graph's other nodes: role -> module run as ``python -m module``.
-NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder"}
+NODES: dict[str, str] = {PLANT: "ship_sim.node", RECORDER: "ship_bridge.recorder", SENSORS: "ship_sensors.node"}
+
+
+def state_readers(controllers, measured: bool) -> frozenset[str]:
+    """The roles among ``controllers`` (and the sensors node) that read ``/ship/state``: with instruments (``measured``)
+    the readers of :data:`MEASUREMENTS` read the sensors node's instead, and the sensors node reads the state."""
+    if not measured:
+        return frozenset(controllers)
+    return frozenset(c for c in controllers if c not in MEASUREMENTS.subscribers) | {SENSORS}
 
 
 def by_name(name: str) -> Topic:

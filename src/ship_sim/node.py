@@ -49,7 +49,8 @@ class PlantNode:
         The run's key: the plant signs its states and orders with it and takes only commands and
         announcements that carry its tag.
     readers : tuple of str
-        Nodes that must read ``/ship/state`` before the run starts (the controllers, the recorder).
+        Nodes that must read ``/ship/state`` before the run starts besides the controllers that read it
+        (the recorder).
     sea : dict, optional
         The scenario's ``seed``, its ``waves`` / ``yaw_disturbance`` and ``current`` (raw YAML): they
         become ROS parameters (:func:`sea_params`); a change puts the new sea in at the next step.
@@ -58,12 +59,16 @@ class PlantNode:
         (north, east) at t = 0 [m].
     current : Current
         The ocean current at the start (a ``current.*`` parameter changes it).
+    measured : bool
+        A run with sensors: the sensors node reads ``/ship/state`` for the controllers that read instruments
+        (:func:`ship_msgs.topics.state_readers`).
     context : rclpy.Context, optional
         A private context (tests); the default context otherwise.
     """
 
     def __init__(self, vessel: Vessel, run: PlantRun, info: VesselInfo, graph_id: str, key: LinkKey, readers: Sequence[str] = (),
-                 sea: Optional[dict] = None, context=None, start: tuple[float, float] = (0.0, 0.0), current: Current = NO_CURRENT):
+                 sea: Optional[dict] = None, context=None, start: tuple[float, float] = (0.0, 0.0), current: Current = NO_CURRENT,
+                 measured: bool = False):
         import numpy as np
 
         from rclpy.node import Node
@@ -77,7 +82,7 @@ class PlantNode:
         self.frame = T.graph_frame(graph_id)
         self.world = T.world_frame(graph_id)
         self.key = key
-        self.readers = set(readers) | set(run.controllers)
+        self.readers = set(readers) | T.state_readers(run.controllers, measured)
         owned = {role: info.actuators_of(role) for role in T.CONTROLLERS}
         self.protocol = PlantProtocol(run, vessel.sample_period, vessel.command_names, owned, time.monotonic())
         self.x = vessel.initial_state(run.initial_heading)
@@ -391,7 +396,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         s = spec.scenario
         rosenv.run_node(lambda: PlantNode(vessel, run, info, spec.graph_id, key, tuple(args.readers), sea=sea, start=s.start_position,
-                                          current=s.current or NO_CURRENT), ros_args, done_attr="done", stats=args.stats,
+                                          current=s.current or NO_CURRENT, measured=s.measured), ros_args, done_attr="done", stats=args.stats,
                         deliver=DELIVER)
     except ConfigError as exc:  # a parameters file with a bad value
         print(f"plant: {exc}", file=sys.stderr)

@@ -24,7 +24,7 @@ from ship_sim.cruise.params import WavesConfig
 from ship_sim.ore_carrier import YawDisturbance
 from ship_sim.position import Current
 from ship_sim.route import Route, TrackError
-from ship_sim.vessel import ControllerName, VesselContext, vessel_info
+from ship_sim.vessel import IDEAL_SENSORS, ControllerName, VesselContext, vessel_info
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,10 @@ class Scenario:
         Stabilizer design file in ``config/stabilizer``; default the vessel's.
     autopilot : str
         Autopilot settings (course reference, alarms) in ``config/autopilot``; default the vessel's.
+    sensors : str
+        The instruments the controllers read (``config/sensors``): ``ideal`` (the default: the papers'
+        full state), the controllers read the plant's ``/ship/state``; any other suite, a sensors node
+        reads it and the autopilot steers on ``/sensors/measurements`` through its wave filter.
     parameters : tuple of str
         Parameters files for the nodes: what ``ros2 param dump /autopilot`` writes (``/autopilot:
         {ros__parameters: {...}}``; one per node, or several nodes in one file), handed to every
@@ -105,6 +109,7 @@ class Scenario:
     current: Optional[Current] = setting("current", default=None)
     route: tuple[Waypoint, ...] = setting("route", default=())
     parameters: tuple[str, ...] = setting("parameters", expect="parameters files (ros2 param dumps of the nodes)", default=())
+    sensors: str = setting("sensors", expect="a sensor suite from config/sensors, or ideal", default=IDEAL_SENSORS)
     name: str = setting("name", default="scenario")
 
     def __post_init__(self) -> None:
@@ -113,6 +118,7 @@ class Scenario:
         if T.STABILIZER in self.controllers:
             named("stabilizer", self.stabilizer, "stabilizer")
         named("autopilot", self.autopilot, "autopilot")
+        named("sensors", self.sensors, "sensors")
         times = [e.time for e in self.setpoints]
         if times != sorted(times):
             raise ConfigError(f"setpoints: expected increasing time_s, found {times}")
@@ -131,6 +137,11 @@ class Scenario:
     def track_route(self) -> Optional[Route]:
         """The route as track control takes it, or None (no route)."""
         return Route([(w.north, w.east) for w in self.route]) if self.route else None
+
+    @property
+    def measured(self) -> bool:
+        """True if the controllers read instruments (a sensors node runs), False if they read the true state."""
+        return self.sensors != IDEAL_SENSORS
 
     @property
     def start_position(self) -> tuple[float, float]:

@@ -69,6 +69,10 @@ class Vessel(Protocol):
         """Position and velocity of each joint in ``joint_names`` [SI]; ``u``: the commands in force (actuator rates)."""
 
 
+#: The instruments that pass the plant's true state through (``config/sensors/ideal.yaml``): the controllers then read
+#: ``/ship/state`` itself, and no sensors node runs.
+IDEAL_SENSORS = "ideal"
+
 #: Sea states by their WMO code: significant height [m] and most probable modal period [s] (ITTC; paper 2's SS5).
 SEA_STATES = {"ss3": (0.88, 7.5), "ss4": (1.88, 8.8), "ss5": (3.25, 9.7), "ss6": (5.0, 12.4), "ss7": (7.5, 15.0)}
 SeaName = Literal[("calm", *SEA_STATES)]  # type: ignore[valid-type]
@@ -91,6 +95,9 @@ class BridgeDefaults:
     live_sea : str
         The sea of a live run of this vessel without sea flags: ``calm`` or a sea state ``ss3`` .. ``ss7``
         (beam seas; a scenario names its own sea).
+    sensors : str
+        The instruments of a live run of this vessel (``config/sensors``; a scenario names its own,
+        by default ``ideal``: the papers' full state).
     """
 
     controllers: tuple[ControllerName, ...] = setting("controllers", default=(T.AUTOPILOT,))
@@ -98,8 +105,10 @@ class BridgeDefaults:
     autopilot: str = setting("autopilot", expect="a settings name from config/autopilot", default="default")
     stabilizer: str = setting("stabilizer", expect="a design name from config/stabilizer", default="default")
     live_sea: SeaName = setting("live_sea", expect="calm or a sea state ss3..ss7", default="calm")
+    sensors: str = setting("sensors", expect="a sensor suite from config/sensors, or ideal", default=IDEAL_SENSORS)
 
     def __post_init__(self) -> None:
+        resolve(self.sensors, "sensors")
         resolve(self.gains, "gains")
         resolve(self.autopilot, "autopilot")
         if T.STABILIZER in self.controllers:
