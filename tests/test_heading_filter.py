@@ -106,3 +106,42 @@ def test_reversals_count_turning_points_beyond_the_hysteresis():
     assert reversals(np.radians(np.sin(2 * np.pi * t))) == 20
     assert reversals(np.radians(0.04 * np.sin(2 * np.pi * t))) == 0  # moves below 0.1 deg are no reversals
     assert reversals(np.zeros(5)) == 0
+
+
+def test_a_frozen_compass_is_caught_and_the_rate_of_turn_holds_the_ship():
+    """The gyro freezes at 50 s (it still sends valid data); a 30 deg course change is ordered at 60 s."""
+    from dataclasses import replace
+
+    from ship_bridge.sensor_loop import case_loop, sail
+    from ship_sensors.suite import load_suite
+
+    suite = load_suite("ore_carrier")
+    suite = replace(suite, heading=replace(suite.heading, frozen_from=50.0))
+    turn = dict(vessel="ore_carrier", duration_s=400.0, setpoints=[dict(time_s=0.0, course_deg=0.0), dict(time_s=60.0, course_deg=30.0)])
+    final = {}
+    for monitored in (True, False):
+        sc, vessel, info, autopilot, instruments, wave = case_loop(Case(turn, suite=suite, filtered=True), seed=4)
+        if not monitored:
+            autopilot.heading_filter.monitor = None
+        record = sail(sc, vessel, info, autopilot, instruments, wave)
+        final[monitored] = math.degrees(record.heading[-1])
+        if monitored:
+            assert autopilot.panel.raised_count.get("heading_monitor") == 1 and autopilot.panel.is_active("heading_monitor")
+            assert "steering on the rate of turn" in autopilot.panel.active["heading_monitor"].message
+    assert abs(final[True] - 30.0) < 2.0  # on the rate of turn's integral the ship makes the new course
+    assert abs(final[False] - 30.0) > 30.0  # on the frozen compass it would turn on and on
+
+
+def test_a_lost_compass_raises_the_heading_monitor_and_the_rate_of_turn_steers():
+    hf = HeadingFilter(_filter())
+    core = _core(hf)
+    period = int(round(0.1 * NS))
+    for k in range(10):
+        core.measured(k * period, 0.1, 0.0, 0.0)
+    assert not core.panel.is_active("heading_monitor")
+    for k in range(10, 40):  # 3 s without a compass value (gyro_timeout 2 s)
+        reply = core.measured(k * period, None, 0.001, 0.0)
+    assert core.panel.is_active("heading_monitor") and "no compass heading" in core.panel.active["heading_monitor"].message
+    assert reply.command != 0.0  # the rate of turn still steers (not midships, as without instruments)
+    core.measured(40 * period, 0.1 + 30 * 0.1 * 0.001, 0.001, 0.0)
+    assert not core.panel.is_active("heading_monitor")

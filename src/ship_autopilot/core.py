@@ -303,7 +303,23 @@ class AutopilotCore:
         estimate = self.heading_filter.measure(stamp_ns, heading, rate, steering)
         if estimate is None:
             return self._unmeasured(stamp_ns)
+        self._monitor(stamp_ns)
         return self.state(stamp_ns, estimate[0], estimate[1], nav)
+
+    def _monitor(self, stamp_ns: int) -> None:
+        """The heading monitor's alarm, while the filter steers on the rate of turn: the compass lost (no value for
+        ``gyro_timeout``) or left out for its disagreement with the rate of turn (:class:`~ship_autopilot.heading_filter.HeadingMonitor`)."""
+        hf = self.heading_filter
+        silent = (stamp_ns - hf.compass_ns) / NS
+        monitor = hf.monitor
+        if silent >= self.config.gyro_timeout:
+            why = f"no compass heading for {silent:.1f} s"
+        elif monitor is not None and monitor.doubted:
+            why = f"compass and rate of turn disagree by {math.degrees(monitor.discrepancy):+.1f} deg over {monitor.window:g} s"
+        else:
+            self.panel.clear(AlarmName.HEADING_MONITOR, "compass back, agreeing with the rate of turn")
+            return
+        self.panel.raise_(AlarmName.HEADING_MONITOR, f"{why}: steering on the rate of turn", Level.ERROR)
 
     def _unmeasured(self, stamp_ns: int) -> Reply:
         """A state before the instruments gave a heading (their latency at the start): answered with the held command."""

@@ -66,6 +66,11 @@ class WaveFilterSettings:
     peak_period : float or None
         Period of the wave model's peak [s]; None: the encounter period of the run's sea's modal period
         (the sea the officer sets on the autopilot). Without a sea the filter has no wave model.
+    monitor_window : float
+        The heading monitor's window [s] (:class:`HeadingMonitor`).
+    monitor_limit : float
+        The heading monitor's alarm limit [rad]: the compass's change over the window against the
+        rate-of-turn sensor's integral.
     """
 
     gain: float = setting("nomoto_gain_1_s", lo=0.0, lo_open=True, hi=10.0, expect="Nomoto's gain K in 1/s")
@@ -80,6 +85,9 @@ class WaveFilterSettings:
                                  expect="a rudder-offset random walk in deg/sqrt(s)", default=0.01 * DEG)
     peak_period: Optional[float] = setting("peak_period_s", lo=1.0, hi=60.0, expect="a wave period in s, or null for the run's sea",
                                            default=None)
+    monitor_window: float = setting("monitor_window_s", lo=1.0, hi=600.0, expect="a heading monitor window in s", default=30.0)
+    monitor_limit: float = setting("monitor_limit_deg", scale=DEG, lo=0.1, hi=30.0, expect="a heading monitor limit in deg",
+                                   default=2.0 * DEG)
 
     def params(self, sample_period: float, heading_noise: float, rate_noise: Optional[float],
                sea_peak_frequency: Optional[float] = None) -> "WaveFilterParams":
@@ -99,20 +107,88 @@ class WaveFilterSettings:
                                 heading_noise=max(heading_noise, floor), rate_noise=None if rate_noise is None else max(rate_noise, floor))
 
 
+class HeadingMonitor:
+    """A frozen or wandering compass, caught against the rate-of-turn sensor (IMO MSC.64(67)'s heading monitor).
+
+    Each control period the rate sensor's last value is integrated; at each new compass value the
+    compass's change over the last ``window`` seconds is compared with that integral over the same
+    time. A compass that freezes (a failed gyro still sending valid data) while the ship turns or is
+    turned by the sea falls behind the rate's integral; beyond ``limit`` the compass is in doubt, and
+    stays in doubt until it agrees within half the limit with the last value trusted plus the rate's
+    integral since (a frozen compass never does; a recovered one at once). Both sensors see the wave-frequency yaw alike, so the
+    sea does not move the comparison; the rate sensor's noise and drift do, by some 0.1 deg over 30 s.
+
+    Parameters
+    ----------
+    window : float
+        [s]
+    limit : float
+        [rad]
+    sample_period : float
+        [s]
+    """
+
+    def __init__(self, window: float, limit: float, sample_period: float) -> None:
+        from collections import deque
+
+        self.window, self.limit, self.dt = window, limit, sample_period
+        self.integral = 0.0  # of the rate sensor's last value [rad]
+        self.rate: Optional[float] = None
+        self.samples: "deque[tuple[float, float, float]]" = deque()  # (time, compass, integral)
+        self.t = 0.0
+        self.discrepancy = 0.0  # the last comparison [rad]
+        self.doubted = False
+        self.anchor = (0.0, 0.0, 0.0)  # the sample the doubt is measured from: the window's oldest when it began
+
+    def step(self, heading: Optional[float], rate: Optional[float], periods: int = 1) -> bool:
+        """One control period (or ``periods``) with what the compass and the rate sensor give; True while the compass is in doubt."""
+        from ship_base.units import wrap_to_pi
+
+        if self.rate is not None:
+            self.integral += self.rate * self.dt * periods
+        self.t += self.dt * periods
+        if rate is not None:
+            self.rate = rate
+        if heading is None:
+            return self.doubted
+        if self.doubted:  # against the last trusted value: a frozen compass stays in doubt, a recovered one agrees again
+            t0, h0, i0 = self.anchor
+            self.discrepancy = float(wrap_to_pi(heading - h0)) - (self.integral - i0)
+            if abs(self.discrepancy) <= 0.5 * self.limit:
+                self.doubted = False
+                self.samples.clear()
+        self.samples.append((self.t, heading, self.integral))
+        while len(self.samples) > 1 and self.samples[1][0] <= self.t - self.window:
+            self.samples.popleft()
+        t0, h0, i0 = self.samples[0]
+        if not self.doubted and self.t - t0 >= self.window:
+            self.discrepancy = float(wrap_to_pi(heading - h0)) - (self.integral - i0)
+            if abs(self.discrepancy) > self.limit:
+                self.doubted, self.anchor = True, self.samples[0]
+        return self.doubted
+
+
 class HeadingFilter:
     """The wave filter run once per control period: the small mutable shell around :mod:`ship_sensors.wave_filter`.
+
+    While its :class:`HeadingMonitor` doubts the compass, the filter leaves the compass out and steers on
+    the rate sensor's integral (its prediction and rate updates): the autopilot never steers on a
+    frozen heading.
 
     Parameters
     ----------
     wave_filter : WaveFilter
+    monitor : HeadingMonitor, optional
     """
 
-    def __init__(self, wave_filter: "WaveFilter") -> None:
+    def __init__(self, wave_filter: "WaveFilter", monitor: Optional[HeadingMonitor] = None) -> None:
         self.wave_filter = wave_filter
+        self.monitor = monitor
         self.estimate: Optional["Estimate"] = None
         self._period_ns = int(round(wave_filter.params.sample_period * 1e9))
         self._last_ns: Optional[int] = None
         self._steering = 0.0
+        self.compass_ns: Optional[int] = None  # stamp of the compass's last value
 
     def measure(self, stamp_ns: int, heading: Optional[float], rate: Optional[float], steering: float) -> Optional[tuple[float, float]]:
         """One control period: the low-frequency heading [rad, unwrapped] and yaw rate [rad/s] at ``stamp_ns``.
@@ -138,9 +214,13 @@ class HeadingFilter:
             if heading is None:
                 return None
             self.estimate = wf.start(heading, 0.0 if rate is None else rate)
-        else:
-            periods = max(1, int(round((stamp_ns - self._last_ns) / self._period_ns)))  # a missed message: predict through it
-            for _ in range(periods):
+        periods = 1 if self._last_ns is None else max(1, int(round((stamp_ns - self._last_ns) / self._period_ns)))
+        if heading is not None:
+            self.compass_ns = stamp_ns
+        if self.monitor is not None and self.monitor.step(heading, rate, periods):
+            heading = None  # the compass in doubt: the rate sensor's integral steers
+        if self._last_ns is not None:
+            for _ in range(periods):  # a missed message: predict through it
                 self.estimate = wf.predict(self.estimate, self._steering)
         self.estimate = wf.update(self.estimate, heading, rate)
         self._last_ns = stamp_ns
@@ -169,4 +249,4 @@ def build_filter(settings: Optional[WaveFilterSettings], suite, sample_period: f
     if settings is None:
         return None
     params = settings.params(sample_period, suite.heading.heading.errors().std, suite.rate_of_turn.rate.errors().std, sea_peak)
-    return HeadingFilter(WaveFilter(params))
+    return HeadingFilter(WaveFilter(params), HeadingMonitor(settings.monitor_window, settings.monitor_limit, sample_period))

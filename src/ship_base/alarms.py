@@ -38,6 +38,7 @@ class AlarmName:
     FOREIGN_PUBLISHER = "foreign_publisher"  # a node outside the graph, or a second graph, publishes a machine topic
     FOREIGN_INPUT = "foreign_input"  # a message of another graph (its frame_id) was refused
     DESIGN_FAILED = "design_failed"  # a redesign asked for at run time failed; the gain in service stays
+    HEADING_MONITOR = "heading_monitor"  # the compass disagrees with the rate of turn (frozen, wandering): not steered on
 
 
 @dataclass(frozen=True)

@@ -191,6 +191,13 @@ def run_case(case: Case, seed: int) -> dict[str, float]:
 
 def case_record(case: Case, seed: int) -> tuple[SteeringRecord, Optional[float]]:
     """The run of ``case`` with ``seed`` (:func:`run_case`), and its steering gear's rate limit [rad/s] (None: none modelled)."""
+    sc, vessel, info, autopilot, instruments, wave = case_loop(case, seed)
+    rate_limit = getattr(getattr(info.params, "steering", None), "rate_limit", None)  # the ore carrier's steering gear
+    return sail(sc, vessel, info, autopilot, instruments, wave), rate_limit
+
+
+def case_loop(case: Case, seed: int) -> tuple:
+    """What :func:`sail` takes for ``case`` with ``seed``: ``(scenario, vessel, info, autopilot, instruments, wave)``."""
     from ship_autopilot.heading_filter import build_filter, sea_peak_frequency
     from ship_autopilot.pd import load_gains
     from ship_autopilot.supervision import AutopilotConfig
@@ -211,5 +218,4 @@ def case_record(case: Case, seed: int) -> tuple[SteeringRecord, Optional[float]]
     heading_filter = build_filter(config.wave_filter, case.suite, info.sample_period, peak) if case.filtered else None
     autopilot = AutopilotCore(load_gains(sc.gains), info.steering_limit, config, info.sample_period, heading_filter=heading_filter)
     instruments = None if case.suite is None else SensorsCore(case.suite, info.sample_period, seed, info.speed, info.command_names)
-    rate_limit = getattr(getattr(info.params, "steering", None), "rate_limit", None)  # the ore carrier's steering gear
-    return sail(sc, vessel, info, autopilot, instruments, wave), rate_limit
+    return sc, vessel, info, autopilot, instruments, wave
