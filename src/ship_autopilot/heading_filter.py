@@ -20,14 +20,16 @@ from the instruments the run carries (``config/sensors``), the sea's peak freque
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Optional
 
 from ship_base.config import setting
-from ship_base.units import DEG
+from ship_base.units import DEG, wrap_to_pi
 
 if TYPE_CHECKING:  # scipy stays out of an autopilot that steers on the truth (tests/test_layers.py)
     from ship_sensors.wave_filter import Estimate, WaveFilter, WaveFilterParams
+
 
 def sea_peak_frequency(waves, speed: float) -> Optional[float]:
     """The frequency [rad/s] at which the ship meets the peak of a scenario's sea (``WavesConfig``; None: calm).
@@ -94,8 +96,8 @@ class WaveFilterSettings:
         """The filter's parameters at ``sample_period`` [s] for instruments of these noise stds [rad, rad/s].
 
         ``sea_peak_frequency`` [rad/s]: the run's sea at encounter (None: calm water); a ``peak_period``
-        of the settings takes its place. A noise of 0 (an ideal instrument) is taken as a tenth of a
-        per cent of a degree (per second): the filter needs a positive measurement noise.
+        of the settings takes its place. A noise of 0 (an ideal instrument) is taken as 1e-5 deg (per
+        second): the filter needs a positive measurement noise.
         """
         from ship_sensors.wave_filter import WaveFilterParams
 
@@ -115,8 +117,9 @@ class HeadingMonitor:
     time. A compass that freezes (a failed gyro still sending valid data) while the ship turns or is
     turned by the sea falls behind the rate's integral; beyond ``limit`` the compass is in doubt, and
     stays in doubt until it agrees within half the limit with the last value trusted plus the rate's
-    integral since (a frozen compass never does; a recovered one at once). Both sensors see the wave-frequency yaw alike, so the
-    sea does not move the comparison; the rate sensor's noise and drift do, by some 0.1 deg over 30 s.
+    integral since (a frozen compass never does; a recovered one at once). Both sensors see the
+    wave-frequency yaw alike, so the sea does not move the comparison; the rate sensor's noise and
+    drift do, by some 0.1 deg over 30 s.
 
     Parameters
     ----------
@@ -129,8 +132,6 @@ class HeadingMonitor:
     """
 
     def __init__(self, window: float, limit: float, sample_period: float) -> None:
-        from collections import deque
-
         self.window, self.limit, self.dt = window, limit, sample_period
         self.integral = 0.0  # of the rate sensor's last value [rad]
         self.rate: Optional[float] = None
@@ -142,8 +143,6 @@ class HeadingMonitor:
 
     def step(self, heading: Optional[float], rate: Optional[float], periods: int = 1) -> bool:
         """One control period (or ``periods``) with what the compass and the rate sensor give; True while the compass is in doubt."""
-        from ship_base.units import wrap_to_pi
-
         if self.rate is not None:
             self.integral += self.rate * self.dt * periods
         self.t += self.dt * periods
@@ -152,7 +151,7 @@ class HeadingMonitor:
         if heading is None:
             return self.doubted
         if self.doubted:  # against the last trusted value: a frozen compass stays in doubt, a recovered one agrees again
-            t0, h0, i0 = self.anchor
+            _, h0, i0 = self.anchor
             self.discrepancy = float(wrap_to_pi(heading - h0)) - (self.integral - i0)
             if abs(self.discrepancy) <= 0.5 * self.limit:
                 self.doubted = False
