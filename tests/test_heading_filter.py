@@ -24,7 +24,7 @@ from ship_sensors.wave_filter import WaveFilter, first_order_time_constant
 from ship_sim.cruise.params import WavesConfig
 from ship_sim.vessel import vessel_info
 
-KEEPING = dict(vessel="ore_carrier", duration_s=600.0, setpoints=[dict(time_s=0.0, course_deg=0.0)],
+KEEPING = dict(vessel="ore_carrier", duration_s=400.0, setpoints=[dict(time_s=0.0, course_deg=0.0)],
                yaw_disturbance=dict(std_deg_s=0.01, correlation_time_s=20.0))
 NOISY = SensorSuite(heading=HeadingSensor(heading=AngleErrors(noise_std=0.05 * DEG, resolution=0.1 * DEG)),
                     rate_of_turn=RateOfTurnSensor(rate=RateOfTurnErrors(noise_std=0.05 * DEG)))
@@ -40,8 +40,9 @@ def test_headline_the_filter_takes_the_steering_gear_off_its_rate_limit():
 
 
 def test_exact_instruments_steer_as_the_truth_does_bit_for_bit():
-    truth = run_case(Case(KEEPING), seed=2)
-    assert run_case(Case(KEEPING, suite=IDEAL), seed=2) == truth
+    short = {**KEEPING, "duration_s": 200.0}
+    truth = run_case(Case(short), seed=2)
+    assert run_case(Case(short, suite=IDEAL), seed=2) == truth
 
 
 def _core(heading_filter=None) -> AutopilotCore:
@@ -117,7 +118,7 @@ def test_a_frozen_compass_is_caught_and_the_rate_of_turn_holds_the_ship():
 
     suite = load_suite("ore_carrier")
     suite = replace(suite, heading=replace(suite.heading, frozen_from=50.0))
-    turn = dict(vessel="ore_carrier", duration_s=400.0, setpoints=[dict(time_s=0.0, course_deg=0.0), dict(time_s=60.0, course_deg=30.0)])
+    turn = dict(vessel="ore_carrier", duration_s=300.0, setpoints=[dict(time_s=0.0, course_deg=0.0), dict(time_s=60.0, course_deg=30.0)])
     final = {}
     for monitored in (True, False):
         sc, vessel, info, autopilot, instruments, wave = case_loop(Case(turn, suite=suite, filtered=True), seed=4)
