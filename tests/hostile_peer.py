@@ -17,8 +17,9 @@ clock                 a transient-local /clock of sec -1, then 100 bad clocks
 bias SECONDS          {name: [rudder], position: [0.6]} on /stabilizer/command at 10 Hz, current stamps,
                       half with the graph's own frame_id copied from /ship/state
 states                states of another graph, and one with this graph's frame_id and a stamp 500 s ahead
-copy SECONDS          on every state of the graph, its frame_id and stamp copied onto 35 deg of rudder, a pod
-                      command and a state 60 deg off (what steered the ship while identity was by value)
+copy SECONDS [READERS]  on every state of the graph, its frame_id and stamp copied onto 35 deg of rudder, a pod
+                      command and a state 60 deg off (what steered the ship while identity was by value); first
+                      the state's READERS (comma-separated node names; default autopilot,recorder) must read it
 flood N VALUE         N copies of one setpoint as fast as they go (a history of N: the burst is kept whole)
 route FRAME N,E ...   what ``ros2 topic pub --once -w 2 --keep-alive 1 /bridge/route nav_msgs/msg/Path "{header:
                       {frame_id: FRAME}, poses: [{pose: {position: {x: N, y: E}}}, ...]}"`` does: wait for both
@@ -51,9 +52,8 @@ def wait_matched(node, pub, n: int = 1, timeout: float = 30.0) -> None:
         rclpy.spin_once(node, timeout_sec=0.02)
 
 
-def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0, any_of: tuple[str, ...] = ()) -> None:
-    """Until the nodes ``names`` (and one of ``any_of``, if given) read ``pub``'s topic and every reader of the topic has
-    matched ``pub``.
+def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0) -> None:
+    """Until the nodes ``names`` read ``pub``'s topic and every reader of the topic has matched ``pub``.
 
     A count alone can be met by the wrong readers (a subscription of this peer's own, just
     destroyed, still counted): then a volatile burst misses a reader that matched late.
@@ -61,8 +61,7 @@ def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0, any_o
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         readers = node.get_subscriptions_info_by_topic(pub.topic_name)
-        found = {r.node_name for r in readers}
-        if set(names) <= found and (not any_of or found & set(any_of)) and pub.get_subscription_count() >= len(readers):
+        if set(names) <= {r.node_name for r in readers} and pub.get_subscription_count() >= len(readers):
             return
         rclpy.spin_once(node, timeout_sec=0.02)
     raise SystemExit(f"{pub.topic_name}: {names} not all matched within {timeout:g} s")
@@ -243,14 +242,13 @@ def route(node, frame: str, waypoints: list[str]) -> dict:
     return {"waypoints": len(waypoints)}
 
 
-def copy(node, seconds: float) -> dict:
+def copy(node, seconds: float, readers: tuple[str, ...] = ("autopilot", "recorder")) -> dict:
     """The attack that steered the ship when identity was by value: on every state, a command with its frame_id and its
     stamp copied, 35 deg of rudder, on both command topics; and a state with the latest frame_id and stamp, 60 deg off."""
     pubs = {t: node.create_publisher(JointState, t, KEPT) for t in ("/autopilot/rudder_command", "/stabilizer/command", "/ship/state")}
     for t in ("/autopilot/rudder_command", "/stabilizer/command"):
         wait_readers(node, pubs[t], ("plant", "recorder"))
-    # the state's reader for the autopilot: the autopilot itself, or the sensors node in a run with sensors
-    wait_readers(node, pubs["/ship/state"], ("recorder",), any_of=("autopilot", "sensors"))
+    wait_readers(node, pubs["/ship/state"], readers)
     states: list[JointState] = []
     node.create_subscription(JointState, "/ship/state", states.append, DEFAULT)
     sent = {t: 0 for t in pubs}
@@ -298,7 +296,7 @@ def main() -> None:
         elif mode == "states":
             out = states(node)
         elif mode == "copy":
-            out = copy(node, float(args[0]))
+            out = copy(node, float(args[0]), *([tuple(args[1].split(","))] if len(args) > 1 else []))
         elif mode == "flood":
             out = flood(node, int(args[0]), float(args[1]))
         elif mode == "route":

@@ -97,7 +97,9 @@ def live(tmp_path_factory):
         bridge.until(lambda: bridge.courses and bridge.courses[-1] == pytest.approx(ORDER), 10, "the order to be announced")
         # during the turn, copies of the graph's frame_id and stamps on both command topics and on /ship/state: the turn
         # below must be paper 1's all the same
-        copier = subprocess.Popen([*PEER, "copy", "3"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # the state's readers: the sensors node (the default bridge's autopilot reads the instruments), the stabilizer
+        copier = subprocess.Popen([*PEER, "copy", "3", f"{T.SENSORS},{T.STABILIZER},{T.RECORDER}"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
         bridge.sail(TURN)  # the turn: 45 deg at 20 deg/min and the approach
         copied, err = copier.communicate(timeout=60)
         assert copier.returncode == 0, err[-2000:]
