@@ -1,4 +1,4 @@
-"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- ship_runtime <- {ship_sim, ship_sensors} <-
+"""The layers point one way: ship_base <- {ship_msgs, ship_nmea} <- ship_runtime <- ship_sim <- ship_sensors <-
 {ship_autopilot, roll_stabilizer} <- ship_bridge.
 
 Every import of every module under ``src/`` is read from its syntax tree, lazy imports inside
@@ -22,7 +22,8 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src"
 
 #: Layer of each package; a module may import packages of lower layers only (and its own package).
-LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_runtime": 2, "ship_sim": 3, "ship_sensors": 3, "ship_autopilot": 4,
+#: (ship_sensors between the plant and the controllers: its node reads the plant's vessel and run file; the autopilot uses its wave filter.)
+LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_runtime": 2, "ship_sim": 3, "ship_sensors": 3.5, "ship_autopilot": 4,
           "roll_stabilizer": 4, "ship_bridge": 5}
 #: What only a node (or the application) may import: ROS itself, its message packages, and ship_msgs' ROS side.
 ROS = ("rclpy", "rosidl", "builtin_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "diagnostic_msgs", "nav_msgs",

@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Optional
 
+from ship_autopilot.heading_filter import HeadingFilter
 from ship_autopilot.pd import CourseReference, PDGains, autopilot_command, load_gains
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
 from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, check_route
@@ -130,10 +131,17 @@ class AutopilotCore:
     speed : float or None
         The ship's speed through the water [m/s], to check that a route's turns can be sailed
         (:func:`~ship_autopilot.track.check_route`); None: routes are not checked.
+    heading_filter : HeadingFilter or None
+        The wave filter :meth:`measured` steers through (None: the autopilot reads the heading and
+        rate it is given, :meth:`state`).
     """
 
     def __init__(self, gains: Optional[PDGains], steering_limit: float, config: AutopilotConfig = AutopilotConfig(),
-                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None):
+                 sample_period: float = 0.1, engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None,
+                 heading_filter: Optional[HeadingFilter] = None):
+        self.heading_filter = heading_filter
+        self._measured_heading: Optional[float] = None  # the instruments' last values (read directly without a filter)
+        self._measured_rate: Optional[float] = None
         self.gains = gains
         self.limit = steering_limit
         self.config = config
@@ -154,6 +162,7 @@ class AutopilotCore:
         self._track_started = False  # the first state of a new route is still to come
         self.autotune: Optional["Autotune"] = None  # set where the vessel can be autotuned (the node, scripts)
         self._autotune_seen = (None, 0)  # (phase, version) of the autotune's status last put on the panel
+        self._guided_ns: Optional[int] = None  # stamp of the last position track control steered by
         if gains is None:
             self.sup.panel.raise_(AlarmName.NO_VALID_GAINS, "no valid gains: rudder held midships", Level.ERROR)
 
@@ -221,6 +230,7 @@ class AutopilotCore:
         self.abort_autotune("a route was given")
         self.track = TrackPilot(route, params, self.config.track_limits, panel=self.panel)
         self._track_started = True
+        self._guided_ns = None
         return Reply()
 
     def _leave_track(self, why: str) -> None:
@@ -236,7 +246,10 @@ class AutopilotCore:
         assert self.track is not None
         cog = math.atan2(nav.east_dot, nav.north_dot) % (2 * math.pi)
         sog = math.hypot(nav.north_dot, nav.east_dot)
-        d = self.track.update(now, nav.north, nav.east, cog, sog, self.dt)
+        # the periods since the last position: one with the plant's state, a GNSS receiver's second with the instruments'
+        periods = 1 if self._guided_ns is None else max(1, round((self.now_ns - self._guided_ns) / (self.dt * NS)))
+        self._guided_ns = self.now_ns
+        d = self.track.update(now, nav.north, nav.east, cog, sog, self.dt * periods)
         announce = None
         if d.switched or self._track_started:
             announce = self.track.route.leg(d.leg).alpha % (2 * math.pi)
@@ -287,6 +300,52 @@ class AutopilotCore:
         self.last_command = command
         self._tick(now)
         return Reply(command=command, stamp_ns=stamp_ns, announce=announce, announce_ns=stamp_ns, cross_track=cross_track)
+
+    def measured(self, stamp_ns: int, heading: Optional[float], rate: Optional[float], steering: float,
+                 nav: Optional[Nav] = None) -> Reply:
+        """What the instruments give at ``stamp_ns``, through the wave filter: the command that answers it.
+
+        ``heading`` [rad] and ``rate`` [rad/s] as the compass and the rate-of-turn sensor give them, None
+        for no new value; ``steering``: the steering angle the actuator has now [rad]. The PD steers on
+        the filter's low-frequency heading and yaw rate (:meth:`state`); without a filter, on the
+        instruments' last values (before the instruments have given them: the held command).
+        """
+        if heading is not None:
+            self._measured_heading = heading
+        if rate is not None:
+            self._measured_rate = rate
+        if self.heading_filter is None:
+            if self._measured_heading is None or self._measured_rate is None:
+                return self._unmeasured(stamp_ns)
+            return self.state(stamp_ns, self._measured_heading, self._measured_rate, nav, rudder=steering)
+        estimate = self.heading_filter.measure(stamp_ns, heading, rate, steering)
+        if estimate is None:
+            return self._unmeasured(stamp_ns)
+        self._monitor(stamp_ns)
+        return self.state(stamp_ns, estimate[0], estimate[1], nav, rudder=steering)
+
+    def _monitor(self, stamp_ns: int) -> None:
+        """The heading monitor's alarm, while the filter steers on the rate of turn: the compass lost (no value for
+        ``gyro_timeout``) or left out for its disagreement with the rate of turn (:class:`~ship_autopilot.heading_filter.HeadingMonitor`)."""
+        hf = self.heading_filter
+        silent = (stamp_ns - hf.compass_ns) / NS
+        monitor = hf.monitor
+        if silent >= self.config.gyro_timeout:
+            why = f"no compass heading for {silent:.1f} s"
+        elif monitor is not None and monitor.doubted:
+            why = f"compass and rate of turn disagree by {math.degrees(monitor.discrepancy):+.1f} deg over {monitor.window:g} s"
+        else:
+            self.panel.clear(AlarmName.HEADING_MONITOR, "compass back, agreeing with the rate of turn")
+            return
+        self.panel.raise_(AlarmName.HEADING_MONITOR, f"{why}: steering on the rate of turn", Level.ERROR)
+
+    def _unmeasured(self, stamp_ns: int) -> Reply:
+        """A state before the instruments gave a heading (their latency at the start): answered with the held command."""
+        verdict = self.timeline.check(stamp_ns)
+        if not verdict.accepted:
+            return self._off_timeline(verdict.reason)
+        self.now_ns = stamp_ns
+        return Reply(command=self.last_command, stamp_ns=stamp_ns)
 
     def invalid_state(self, stamp_ns: int, reason: str) -> Reply:
         """A gyro state that failed validation: answered with the held command, midships once the gyro is stale."""

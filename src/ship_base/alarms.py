@@ -39,6 +39,7 @@ class AlarmName:
     FOREIGN_INPUT = "foreign_input"  # a message of another graph (its frame_id) was refused
     DESIGN_FAILED = "design_failed"  # a redesign asked for at run time failed; the gain in service stays
     AUTOTUNE = "autotune"  # an autotune runs (WARN: the autopilot sails a zigzag, then tunes); its end clears it with the outcome
+    HEADING_MONITOR = "heading_monitor"  # the compass disagrees with the rate of turn (frozen, wandering): not steered on
 
 
 @dataclass(frozen=True)

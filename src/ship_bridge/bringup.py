@@ -70,6 +70,8 @@ def arguments() -> argparse.ArgumentParser:
     parser.add_argument("--live", action="store_true", help="run the scenario in real time instead of lockstep")
     parser.add_argument("--rtf", type=float, default=1.0, help="real-time factor of live runs (default 1)")
     parser.add_argument("--gains", help="autopilot gains name or path (default: the scenario's, else the vessel's)")
+    parser.add_argument("--sensors", help="the instruments the controllers read (config/sensors; ideal: the plant's true state; default: "
+                        "the scenario's, else the vessel's)")
     parser.add_argument("--log-dir", type=Path, default=rosenv.DEFAULT_LOG_DIR, help="where run directories go (default logs/)")
     parser.add_argument("--summary-json", type=Path, help="also write the summary as JSON to this path")
     parser.add_argument("--restart", action="store_true", help="restart a controller that dies (up to 3 times); it picks up the course in force")
@@ -128,6 +130,7 @@ def _run(args: argparse.Namespace, env: dict[str, str], claim: Claim, signals: S
         if not signals.caught:
             recorder = start(T.RECORDER, [*node_args(p, T.RECORDER), "--out", str(p.log_dir), "--file-index=0"], env)
             ctrl = [start(role, node_args(p, role), env, ros_args(p)) for role in scenario.controllers]
+            ctrl += [start(T.SENSORS, node_args(p, T.SENSORS), env, ros_args(p))] if scenario.measured else []
             plant = start(T.PLANT, node_args(p, T.PLANT), env, ros_args(p))
             nmea = [start(T.NMEA, [*node_args(p, T.NMEA), *(f"--endpoint={e}" for e in args.nmea)], env)] if args.nmea else []
             children = [plant, *ctrl, *nmea, recorder]

@@ -81,7 +81,7 @@ def plan(args: argparse.Namespace) -> Plan:
         if value is not None:
             check_setting(cls, key, value, flag)  # by the setting it goes into, the message naming the flag
     for flag, value, folder in (("--scenario", args.scenario, "scenarios"), ("--vessel", None if args.scenario else args.vessel, "vessels"),
-                                ("--gains", args.gains, "gains")):
+                                ("--gains", args.gains, "gains"), ("--sensors", args.sensors, "sensors")):
         if value is not None:
             try:
                 resolve(value, folder)
@@ -116,8 +116,11 @@ def plan(args: argparse.Namespace) -> Plan:
     else:
         where = "--vessel:"
         mapping = complete({"vessel": args.vessel, "name": f"live_{args.vessel}", "seed": args.seed or 0}, where)
+        mapping["sensors"] = vessel_info(args.vessel).bridge.sensors  # the vessel's instruments (a scenario names its own)
     if args.gains:
         mapping["gains"] = args.gains
+    if args.sensors:
+        mapping["sensors"] = args.sensors
     if args.speed_kn is not None:
         mapping["speed_kn"] = args.speed_kn
     sea = sea_from_flags(args, None if args.scenario else vessel_info(args.vessel).bridge.live_sea)

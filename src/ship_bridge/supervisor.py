@@ -18,6 +18,7 @@ from typing import Optional, Sequence
 
 import roll_stabilizer.node
 import ship_autopilot.node
+import ship_sensors.node
 import ship_sim.node
 from ship_bridge import nmea_gateway, recorder
 from ship_msgs import topics as T
@@ -27,7 +28,7 @@ STOP_TIMEOUT = 5.0  # wall s a child gets to exit after SIGINT before SIGKILL
 #: The node module of each role of the graph, run as ``python -m module`` (a controller is declared in
 #: :data:`ship_msgs.topics.CONTROLLERS`, its node here).
 NODE_MODULES: dict[str, ModuleType] = {T.PLANT: ship_sim.node, T.AUTOPILOT: ship_autopilot.node, T.STABILIZER: roll_stabilizer.node,
-                                       T.RECORDER: recorder, T.NMEA: nmea_gateway}
+                                       T.RECORDER: recorder, T.NMEA: nmea_gateway, T.SENSORS: ship_sensors.node}
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
