@@ -124,7 +124,7 @@ def test_every_role_runs_a_node_module_the_application_imports():
     from ship_bridge.supervisor import NODE_MODULES
     from ship_msgs import topics as T
 
-    assert set(NODE_MODULES) == {T.PLANT, T.RECORDER, T.NMEA, *T.CONTROLLERS}
+    assert set(NODE_MODULES) == {T.PLANT, T.RECORDER, T.NMEA, T.SENSORS, *T.CONTROLLERS}
     assert all(callable(m.main) and m.__spec__.origin.endswith(".py") for m in NODE_MODULES.values())
 
 
