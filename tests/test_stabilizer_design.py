@@ -13,25 +13,14 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from roll_stabilizer import design as dz
+from roll_stabilizer import statespace as ss
 from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabilizer_config
 from roll_stabilizer.controller import step
-from roll_stabilizer.design import (
-    Actuator,
-    LtiWeight,
-    RiccatiError,
-    SecondOrderWeight,
-    StabilizabilityError,
-    WeightMatrixError,
-    augment,
-    frequency_grid,
-    frequency_response,
-    fwlqr,
-    input_weight,
-    lqr,
-    nominal_plant,
-    output_weight,
-)
+from roll_stabilizer.errors import RiccatiError, StabilizabilityError, WeightMatrixError
+from roll_stabilizer.fwlqr import LtiWeight, SecondOrderWeight, augment, fwlqr, input_weight, output_weight
+from roll_stabilizer.lqr import lqr
+from roll_stabilizer.nominal import frequency_grid, frequency_response, nominal_plant
+from roll_stabilizer.statespace import Actuator
 from roll_stabilizer.stabilizer import design_stabilizer
 from ship_base.config import ConfigError, load
 from ship_sim.cruise.model import linear_model
@@ -56,34 +45,34 @@ def synthetic_plant(omega: float, speed: float = 11.8) -> tuple[np.ndarray, np.n
     k_f = 2.0e-4 * speed**2 / inertia  # fin roll moment per rad, per unit inertia
     k_p = 0.05 / inertia
     A = np.zeros((8, 8))
-    A[dz.V, dz.V] = -0.05
-    A[dz.V, dz.R] = -0.3
-    A[dz.P, dz.P] = -b44
-    A[dz.P, dz.PHI] = -w_n2
-    A[dz.P, dz.ALPHA] = k_f
-    A[dz.P, dz.DELTA] = k_p
-    A[dz.P, dz.V] = 0.002
-    A[dz.R, dz.R] = -0.08
-    A[dz.R, dz.ALPHA] = 1.0e-6 * speed**2
-    A[dz.R, dz.DELTA] = -0.01
-    A[dz.V, dz.ALPHA] = -1.0e-4 * speed**2
-    A[dz.V, dz.DELTA] = 0.2
-    A[dz.PHI, dz.P] = 1.0
-    A[dz.PSI, dz.R] = 1.0
-    A[dz.ALPHA, dz.ALPHA] = -1.0 / 0.5
-    A[dz.DELTA, dz.DELTA_RATE] = 1.0
-    A[dz.DELTA_RATE, dz.DELTA] = -9.0
-    A[dz.DELTA_RATE, dz.DELTA_RATE] = -2.0 * 0.85 * 3.0
+    A[ss.V, ss.V] = -0.05
+    A[ss.V, ss.R] = -0.3
+    A[ss.P, ss.P] = -b44
+    A[ss.P, ss.PHI] = -w_n2
+    A[ss.P, ss.ALPHA] = k_f
+    A[ss.P, ss.DELTA] = k_p
+    A[ss.P, ss.V] = 0.002
+    A[ss.R, ss.R] = -0.08
+    A[ss.R, ss.ALPHA] = 1.0e-6 * speed**2
+    A[ss.R, ss.DELTA] = -0.01
+    A[ss.V, ss.ALPHA] = -1.0e-4 * speed**2
+    A[ss.V, ss.DELTA] = 0.2
+    A[ss.PHI, ss.P] = 1.0
+    A[ss.PSI, ss.R] = 1.0
+    A[ss.ALPHA, ss.ALPHA] = -1.0 / 0.5
+    A[ss.DELTA, ss.DELTA_RATE] = 1.0
+    A[ss.DELTA_RATE, ss.DELTA] = -9.0
+    A[ss.DELTA_RATE, ss.DELTA_RATE] = -2.0 * 0.85 * 3.0
     B = np.zeros((8, 2))
-    B[dz.ALPHA, 0] = 1.0 / 0.5
-    B[dz.DELTA_RATE, 1] = 9.0
+    B[ss.ALPHA, 0] = 1.0 / 0.5
+    B[ss.DELTA_RATE, 1] = 9.0
     E = np.zeros((8, 3))
-    E[dz.V, 0] = 1.0 / 5.0e7
-    E[dz.P, 1] = 1.0 / (2.0e10 * inertia)
-    E[dz.R, 2] = 1.0 / 2.0e11
+    E[ss.V, 0] = 1.0 / 5.0e7
+    E[ss.P, 1] = 1.0 / (2.0e10 * inertia)
+    E[ss.R, 2] = 1.0 / 2.0e11
     C = np.zeros((2, 8))
-    C[0, dz.PHI] = 1.0
-    C[1, dz.PSI] = 1.0
+    C[0, ss.PHI] = 1.0
+    C[1, ss.PSI] = 1.0
     return A, B, E, C
 
 
@@ -147,7 +136,7 @@ def test_fins_at_zero_speed_are_unstabilisable():
     A, B, _, _ = synthetic_plant(0.3, speed=0.0)
     Q = np.diag([0, 100, 0, 1000, 10, 0, 0, 0.0])
     with pytest.raises(StabilizabilityError, match=r"unstabilisable.*psi.*fin"):
-        lqr(A, B[:, [0]], Q, np.eye(1), state_names=dz.STATE_NAMES, input_names=["fin"])
+        lqr(A, B[:, [0]], Q, np.eye(1), state_names=ss.STATE_NAMES, input_names=["fin"])
     cfg = load(StabilizerConfig, {"method": "lqr", "actuators": ["fin"], "design_frequency_rad_s": 0.3, "lqr": LQR_WEIGHTS})
     with pytest.raises(ValueError, match="unstabilisable"):
         design_stabilizer(cfg, lambda w: synthetic_plant(w, speed=0.0), 0.1)
@@ -187,21 +176,21 @@ def test_unweighted_integrator_is_an_are_failure():
     A, B, _, _ = synthetic_plant(0.3)
     Q = np.diag([0, 100, 0, 1000, 0.0, 0, 0, 0])  # psi (an integrator) not weighted
     with pytest.raises(RiccatiError, match=r"no stabilising solution.*psi.*imaginary axis"):
-        lqr(A, B, Q, np.eye(2), state_names=dz.STATE_NAMES)
+        lqr(A, B, Q, np.eye(2), state_names=ss.STATE_NAMES)
 
 
 def test_solver_failure_is_wrapped(monkeypatch):
     def broken(*args, **kwargs):
         raise np.linalg.LinAlgError("Failed to find a finite solution.")
 
-    monkeypatch.setattr(dz.scipy.linalg, "solve_continuous_are", broken)
+    monkeypatch.setattr(scipy.linalg, "solve_continuous_are", broken)
     with pytest.raises(RiccatiError, match="ARE solver failed: Failed to find"):
         lqr([[1.0]], [[1.0]], [[1.0]], [[1.0]])
 
 
 def test_non_stabilising_solution_is_refused(monkeypatch):
     # A solver that returns the anti-stabilising root of the scalar ARE must be caught.
-    monkeypatch.setattr(dz.scipy.linalg, "solve_continuous_are", lambda A, B, Q, R, s: np.array([[1.0 - np.sqrt(2.0)]]))
+    monkeypatch.setattr(scipy.linalg, "solve_continuous_are", lambda A, B, Q, R, s: np.array([[1.0 - np.sqrt(2.0)]]))
     with pytest.raises(RiccatiError, match="not stabilising"):
         lqr([[1.0]], [[1.0]], [[1.0]], [[1.0]])
 
@@ -350,7 +339,7 @@ def _simulate_roll(design, omega_wave: float, t_end: float, dt: float = 0.1) -> 
         t = k * dt
         u, xi = step(design.controller, xi, x, dt, active=t >= t_end / 2)
         x = rk4_substeps(f, t, x, u, None, dt, 1)
-        roll[k] = x[dz.PHI]
+        roll[k] = x[ss.PHI]
     quarter = n // 4
     return float(np.ptp(roll[quarter : 2 * quarter])), float(np.ptp(roll[3 * quarter :]))
 
@@ -366,7 +355,7 @@ def test_step_before_switch_on_saturation_and_other_dt():
     d = design_stabilizer(fw_config(design_frequency_rad_s=0.3), synthetic_plant, 0.1)
     c = d.controller
     x = np.zeros(8)
-    x[dz.PHI] = 0.3  # a huge roll: commands saturate
+    x[ss.PHI] = 0.3  # a huge roll: commands saturate
     u, xi = step(c, c.initial_state(), x, 0.1, active=False)
     np.testing.assert_array_equal(u, 0.0)
     assert np.any(xi != 0.0)  # filters run before switch-on
@@ -374,7 +363,7 @@ def test_step_before_switch_on_saturation_and_other_dt():
     np.testing.assert_allclose(np.abs(u), [20.0 * np.pi / 180.0, 5.0 * np.pi / 180.0])
     # exact discretisation: two steps of 0.05 s equal one of 0.1 s with x and u held
     small = np.zeros(8)
-    small[dz.PHI] = 1e-4
+    small[ss.PHI] = 1e-4
     u1, full = step(c, c.initial_state(), small, 0.1, active=False)
     _, half = step(c, c.initial_state(), small, 0.05, active=False)
     _, half = step(c, half, small, 0.05, active=False)

@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 
 from roll_stabilizer.controller import FwLqrController
-from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, P, PHI, PSI, R, V
+from roll_stabilizer.statespace import ALPHA, DELTA, DELTA_RATE, P, PHI, PSI, R, V
 
 
 def controller_response(controller: FwLqrController, omega: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Stabilizer configuration (``config/stabilizer/*.yaml``) as validated frozen dataclasses.
 
 Degrees appear only in YAML keys ending ``_deg``; every field is SI. Choices are Enums
-(:class:`DesignMethod`, :class:`roll_stabilizer.design.Actuator`) whose values are the YAML words.
+(:class:`DesignMethod`, :class:`roll_stabilizer.statespace.Actuator`) whose values are the YAML words.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from roll_stabilizer.design import INPUT_ORDER, STATE_NAMES, Actuator, SecondOrderWeight
+from roll_stabilizer.fwlqr import SecondOrderWeight
+from roll_stabilizer.statespace import INPUT_ORDER, STATE_NAMES, Actuator
 from ship_base.config import ConfigError, load_file, resolve, setting
 from ship_base.units import DEG
 

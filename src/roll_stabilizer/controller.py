@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from roll_stabilizer.design import INPUT_ORDER, Actuator, AugmentedPlant, LqrResult
+from roll_stabilizer.fwlqr import AugmentedPlant
+from roll_stabilizer.lqr import LqrResult
+from roll_stabilizer.statespace import INPUT_ORDER, Actuator
 
 
 @dataclass(frozen=True)

@@ -199,7 +199,7 @@ def build_design(mapping: dict) -> tuple[bool, StabilizerConfig]:
 
 def design_for(cfg: StabilizerConfig, vessel) -> tuple[Optional[FwLqrController], str]:
     """The controller of ``cfg`` on ``vessel``'s linear model and a line for the log; (None, why) if the design fails."""
-    from roll_stabilizer.design import DesignError
+    from roll_stabilizer.errors import DesignError
     from roll_stabilizer.stabilizer import design_stabilizer, plant_family
 
     try:

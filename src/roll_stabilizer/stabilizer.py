@@ -15,22 +15,10 @@ import numpy as np
 
 from roll_stabilizer.config import DesignMethod, StabilizerConfig
 from roll_stabilizer.controller import FwLqrController, controller_from_gain
-from roll_stabilizer.design import (
-    STATE_NAMES,
-    Actuator,
-    AugmentedPlant,
-    LqrResult,
-    NominalPlant,
-    PlantModel,
-    SecondOrderWeight,
-    fwlqr,
-    frequency_grid,
-    input_weight,
-    lqr,
-    nominal_plant,
-    output_weight,
-    select_inputs,
-)
+from roll_stabilizer.fwlqr import AugmentedPlant, SecondOrderWeight, fwlqr, input_weight, output_weight
+from roll_stabilizer.lqr import LqrResult, lqr
+from roll_stabilizer.nominal import NominalPlant, frequency_grid, nominal_plant
+from roll_stabilizer.statespace import STATE_NAMES, Actuator, PlantModel, select_inputs
 
 
 @dataclass(frozen=True)

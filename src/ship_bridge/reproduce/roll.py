@@ -33,7 +33,7 @@ import numpy as np
 
 from roll_stabilizer.config import DesignMethod, StabilizerConfig, load_stabilizer_config
 from roll_stabilizer.controller import FwLqrController, step
-from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
+from roll_stabilizer.statespace import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 from roll_stabilizer.stabilizer import StabilizerDesign, design_stabilizer, plant_family
 from ship_base.units import DEG
 from ship_base.figures import headless_pyplot
