@@ -1,11 +1,11 @@
 """The tuner's closed loop compiled with numba: the numpy reference's floating-point operations, member by member.
 
-:func:`ship_autopilot.closed_loop._run` (numpy, the reference and the test oracle) advances a
+:func:`ship_autopilot.fast_loop.run_reference` (numpy, the reference and the test oracle) advances a
 population of PD loops one control period per Python iteration, about 30 array operations a
 period; on 50 members that is numpy's per-call overhead, not arithmetic. The kernels here run
 the same loop in machine code:
 
-- :func:`trajectory` returns the sampled trajectories, like ``_run``;
+- :func:`trajectory` returns the sampled trajectories, like ``run_reference``;
 - :func:`course_change_metrics` runs the course changes of :func:`ship_autopilot.tuning.evaluate`
   and reduces each member's step response to its metrics (overshoot, rise and settling time,
   steady-state error, J of eq. 5, heading cost), storing of the trajectories only the heading
@@ -20,7 +20,7 @@ doubles (numba without ``fastmath``: no fused multiply-add, no reassociation):
   error reaches pi, and the exact servo RK4 stages replace the period matrix only when some
   member is at the servo's rate knee;
 - the period matrix products are the reference's ordered sums
-  (:func:`ship_autopilot.closed_loop._ordered_product`, column 0 first; not BLAS);
+  (:func:`ship_autopilot.fast_loop._ordered_product`, column 0 first; not BLAS);
 - the time means of the metrics are sums in time order, as numpy reduces the reference's
   time-major arrays for two or more members. For a single member numpy sums pairwise, so there J
   and the heading cost agree to a few units in the last place (1e-15 relative), the steady-state
@@ -59,7 +59,7 @@ def _njit(fn: Callable) -> Callable:
 
 
 class LoopConstants(NamedTuple):
-    """Scalars of the closed loop, computed once per vessel by ``closed_loop._loop_constants`` (both paths).
+    """Scalars of the closed loop, computed once per vessel by ``fast_loop._loop_constants`` (both paths).
 
     Attributes
     ----------
@@ -165,7 +165,7 @@ def _sample(k, z, r_hull, r_d, ref, shift, rate_ref, nkp, nkd, c, r_out, command
 
 @_njit
 def _advance(z, r_hull, delta_ref, command, kick, M, G, c, e, stages):
-    """One control period for every member: backlash, servo, hull, as ``closed_loop._run``.
+    """One control period for every member: backlash, servo, hull, as ``fast_loop.run_reference``.
 
     ``z`` holds rows xi, xi_dot, psi, delta and is updated in place with ``r_hull`` and
     ``delta_ref``; ``kick`` is the period's disturbance term on psi [rad]; ``e`` and ``stages``
@@ -209,7 +209,7 @@ def _advance(z, r_hull, delta_ref, command, kick, M, G, c, e, stages):
                 z[row, j] = acc
             z[3, j] = delta
             r_hull[j] = c.K * (z[0, j] + c.T3 * z[1, j])
-    else:  # hull and servo in one matrix product, X = [xi, xi_dot, psi, delta, w, s] (closed_loop._period_map)
+    else:  # hull and servo in one matrix product, X = [xi, xi_dot, psi, delta, w, s] (fast_loop._period_map)
         for j in range(m):
             ej = e[j]
             lin = 1.0 if abs(ej) <= c.e_lin else 0.0
@@ -233,7 +233,7 @@ def _advance(z, r_hull, delta_ref, command, kick, M, G, c, e, stages):
 
 @_njit
 def trajectory(nkp, nkd, ref, shift, rate_ref, z, r_hull, delta_ref, r_d, psi_kick, M, G, c):
-    """The closed loop over ``r_d.size`` samples, as ``closed_loop._run``.
+    """The closed loop over ``r_d.size`` samples, as ``fast_loop.run_reference``.
 
     Parameters
     ----------
@@ -249,7 +249,7 @@ def trajectory(nkp, nkd, ref, shift, rate_ref, z, r_hull, delta_ref, r_d, psi_ki
     r_d, psi_kick : ndarray, shape (n + 1,)
         Disturbance r_d [rad/s] and its per-period term on psi [rad].
     M : tuple of 5 tuples of 6 float
-        Period map ``closed_loop._period_map`` (values, not an array: the product loop then loads
+        Period map ``fast_loop._period_map`` (values, not an array: the product loop then loads
         nothing that a store could alias, and vectorises).
     G : ndarray, shape (3, 3 + 4 substeps + 1)
         Hull RK4 map.
