@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from ship_autopilot import compiled, rcga, tuning  # noqa: E402
 from ship_autopilot.closed_loop import simulate_stepwise  # noqa: E402
+from ship_autopilot.objective import TuningProblem, evaluate  # noqa: E402
 from ship_sim.vessel import load_vessel  # noqa: E402
 
 
@@ -91,11 +92,11 @@ def run_cma(obj: Counted, seed: int, population: int, generations: int) -> tuple
     return best_F, best_x
 
 
-def bench_compiled(problem: tuning.TuningProblem, population: int, generations: int, runs: int, reference_runs: int, seed: int = 0) -> dict:
+def bench_compiled(problem: TuningProblem, population: int, generations: int, runs: int, reference_runs: int, seed: int = 0) -> dict:
     """Full RCGA runs (improved variant) on the compiled path and on the numpy reference, in this process."""
     load_start = os.getloadavg()
     t0 = time.perf_counter()
-    tuning.evaluate(problem, np.array([10.0, 20.0]), np.array([400.0, 800.0]))  # first call: kernels from the disk cache, or compiled
+    evaluate(problem, np.array([10.0, 20.0]), np.array([400.0, 800.0]))  # first call: kernels from the disk cache, or compiled
     first_call = time.perf_counter() - t0
     cache = compiled.cache_info()
 
@@ -165,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--compiled-runs and --reference-runs must be at least 1")
 
     vessel = load_vessel("ore_carrier")
-    problem = tuning.TuningProblem(vessel, (np.radians(args.course_change),))
+    problem = TuningProblem(vessel, (np.radians(args.course_change),))
     comp = bench_compiled(problem, args.population, args.generations, args.compiled_runs, args.reference_runs)
     if args.compiled_only:
         if args.json:

@@ -24,6 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from ship_autopilot import tuning  # noqa: E402
+from ship_autopilot.objective import AGGREGATES, OBJECTIVES, TuningProblem  # noqa: E402
 from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference  # noqa: E402
 from ship_sim.vessel import load_vessel  # noqa: E402
 
@@ -45,13 +46,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--vessel", default="ore_carrier", help="vessel name in config/vessels or a YAML path (default: ore_carrier)")
     ap.add_argument("--course-changes", type=parse_changes, default=[30.0], help="course change(s) in deg from heading 0, comma-separated (default: 30)")
-    ap.add_argument("--objective", choices=sorted(tuning.OBJECTIVES), default="energy", help="energy: eq. 8, J + constraint penalties; heading: heading error only (default: energy)")
-    ap.add_argument("--aggregate", choices=sorted(tuning.AGGREGATES), default="sum", help="combine several course changes by the sum or the worst F (default: sum)")
+    ap.add_argument("--objective", choices=sorted(OBJECTIVES), default="energy", help="energy: eq. 8, J + constraint penalties; heading: heading error only (default: energy)")
+    ap.add_argument("--aggregate", choices=sorted(AGGREGATES), default="sum", help="combine several course changes by the sum or the worst F (default: sum)")
     ap.add_argument("--variant", choices=list(tuning.VARIANTS), default="improved",
                     help="improved: log-coded genes + rank fitness (default); paper: the RCGA as published")
     ap.add_argument("--generations", type=int, default=100, help="RCGA generations (default: 100)")
     ap.add_argument("--population", type=int, default=50, help="RCGA population (default: 50, the paper's)")
-    ap.add_argument("--duration", type=float, default=tuning.TuningProblem.duration, help="length of each step response in s (default: %(default)s)")
+    ap.add_argument("--duration", type=float, default=TuningProblem.duration, help="length of each step response in s (default: %(default)s)")
     ap.add_argument("--time-margin", type=float, default=0.0, help="design margin in s taken off the rise and settling limits (default: 0, the paper's limits)")
     ap.add_argument("--turn-rate", type=float, help="track a rate-limited course reference at this rate of turn in deg/min (beyond the paper; default: setpoint steps)")
     ap.add_argument("--turn-time-constant", type=float, default=20.0, help="time constant of the reference's final approach in s (default: 20, with --turn-rate)")
@@ -71,7 +72,7 @@ def tune(vessel_name: str, changes_deg: list[float], objective: str, aggregate: 
     reference = None
     if turn_rate_deg_min is not None:
         reference = TurnRateReference(max_rate=turn_rate_deg_min * DEG_PER_MIN, time_constant=turn_time_constant)
-    problem = tuning.TuningProblem(vessel, tuple(np.radians(changes_deg)), objective=objective, aggregate=aggregate, duration=duration,
+    problem = TuningProblem(vessel, tuple(np.radians(changes_deg)), objective=objective, aggregate=aggregate, duration=duration,
                                   time_margin=time_margin, reference=reference)
     bar = None
     if progress:

@@ -16,6 +16,7 @@ import pytest
 from ship_autopilot import compiled, tuning
 from ship_autopilot.closed_loop import simulate, simulate_course_changes
 from ship_autopilot.metrics import step_metrics
+from ship_autopilot.objective import TuningProblem, evaluate
 from ship_autopilot.pd import load_gains
 from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference
 from ship_sim.ore_carrier import YawDisturbance
@@ -86,12 +87,12 @@ PROBLEMS = {
 
 @pytest.mark.parametrize("name", list(PROBLEMS))
 def test_evaluation_is_the_reference_bit_for_bit(name):
-    prob = tuning.TuningProblem(VESSEL, **PROBLEMS[name])
+    prob = TuningProblem(VESSEL, **PROBLEMS[name])
     kp, kd = _gain_sets(24, seed=3)
     # a NaN gain (diverged run) and a destabilising one: both take the fixed stand-in metrics
     kp, kd = np.append(kp, [np.nan, -50.0]), np.append(kd, [500.0, -5000.0])
-    a = tuning.evaluate(prob, kp, kd)
-    b = tuning.evaluate(prob, kp, kd, compiled=False)
+    a = evaluate(prob, kp, kd)
+    b = evaluate(prob, kp, kd, compiled=False)
     for f in METRICS:
         assert np.array_equal(getattr(a, f), getattr(b, f)), f"{f}: {getattr(a, f)} vs {getattr(b, f)}"
     assert a.overshoot[0, -2] == np.pi and a.F[-2] >= 1e6  # the NaN member: stand-in metrics, F above any finite run
@@ -99,14 +100,14 @@ def test_evaluation_is_the_reference_bit_for_bit(name):
     if prob.objective == "energy":  # feasible members too (the shipped designs), so both sides of every constraint ran
         assert np.any(a.feasible())
     # two members: numpy still sums the time means in time order, so still the same bits
-    a2, b2 = tuning.evaluate(prob, kp[:2], kd[:2]), tuning.evaluate(prob, kp[:2], kd[:2], compiled=False)
+    a2, b2 = evaluate(prob, kp[:2], kd[:2]), evaluate(prob, kp[:2], kd[:2], compiled=False)
     for f in METRICS:
         assert np.array_equal(getattr(a2, f), getattr(b2, f)), f
 
 
 def test_half_turns_are_measured_both_ways_in_the_population():
     # the evaluation test above runs both directions of the half turn, and the other-way-round case
-    prob = tuning.TuningProblem(VESSEL, **PROBLEMS["half turns either way, heading"])
+    prob = TuningProblem(VESSEL, **PROBLEMS["half turns either way, heading"])
     kp, kd = _gain_sets(24, seed=3)
     # the same population: the NaN member keeps the reference from wrapping the error, which steers the others
     kp, kd = np.append(kp, [np.nan, -50.0]), np.append(kd, [500.0, -5000.0])
@@ -132,10 +133,10 @@ def test_unwrap_correction_is_numpys():
 
 
 def test_single_gain_pair_differs_only_in_the_summation_order_of_the_means():
-    prob = tuning.TuningProblem(VESSEL, **PROBLEMS["7 changes, sum, margin"])
+    prob = TuningProblem(VESSEL, **PROBLEMS["7 changes, sum, margin"])
     g = load_gains("default")
-    a = tuning.evaluate(prob, [g.kp], [g.kd])
-    b = tuning.evaluate(prob, [g.kp], [g.kd], compiled=False)
+    a = evaluate(prob, [g.kp], [g.kd])
+    b = evaluate(prob, [g.kp], [g.kd], compiled=False)
     for f in ("overshoot", "rise_time", "settling_time", "penalty"):
         assert np.array_equal(getattr(a, f), getattr(b, f)), f
     np.testing.assert_allclose(a.energy_loss, b.energy_loss, rtol=1e-14, atol=0)
@@ -146,7 +147,7 @@ def test_single_gain_pair_differs_only_in_the_summation_order_of_the_means():
 
 @pytest.mark.parametrize("variant", ["improved", "paper"])
 def test_seeded_ga_takes_the_same_path_on_both_paths(variant):
-    prob = tuning.TuningProblem(VESSEL, (np.radians(30.0),), duration=300.0)
+    prob = TuningProblem(VESSEL, (np.radians(30.0),), duration=300.0)
     a = tuning.tune(prob, np.random.default_rng(7), variant, population=10, generations=6)
     b = tuning.tune(prob, np.random.default_rng(7), variant, population=10, generations=6, compiled=False)
     assert (a.kp, a.kd, a.F) == (b.kp, b.kd, b.F)

@@ -6,7 +6,7 @@ period; on 50 members that is numpy's per-call overhead, not arithmetic. The ker
 the same loop in machine code:
 
 - :func:`trajectory` returns the sampled trajectories, like ``run_reference``;
-- :func:`course_change_metrics` runs the course changes of :func:`ship_autopilot.tuning.evaluate`
+- :func:`course_change_metrics` runs the course changes of :func:`ship_autopilot.objective.evaluate`
   and reduces each member's step response to its metrics (overshoot, rise and settling time,
   steady-state error, J of eq. 5, heading cost), storing of the trajectories only the heading
   turned from the old course (unwrapped as ``numpy.unwrap`` does): the turn's direction, which
@@ -308,7 +308,7 @@ def _unwrap_step(dd: float) -> float:
 @_njit
 def course_change_metrics(nkp, nkd, ref, shift, rate_ref, z, r_hull, delta_ref, r_d, psi_kick, M, G, c,
                           t, target, sign, abs_change, rise_low, rise_high, settling_band, tail, time_scale, c_rr, c_dd):
-    """Step-response metrics of every member, as ``tuning.evaluate`` takes them from ``metrics.step_metrics``.
+    """Step-response metrics of every member, as ``objective.evaluate`` takes them from ``metrics.step_metrics``.
 
     The loop is :func:`trajectory`'s; each sample adds to the member's running sums (J's yaw-rate
     and rudder terms, the heading cost) and stores only the heading turned from the old course,

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ship_autopilot import tuning
 from ship_autopilot.closed_loop import simulate
 from ship_autopilot.metrics import step_metrics
+from ship_autopilot.objective import TuningProblem
 from ship_autopilot.pd import load_gains
 from ship_sim.vessel import load_vessel
 
@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", type=Path, default=Path("out/autopilot"), help="directory for the PNGs (default: out/autopilot)")
     ap.add_argument("--energy-gains", default="energy_30", help="gains file of the energy design (default: energy_30)")
     ap.add_argument("--heading-gains", default="heading_30", help="gains file of the heading-only design (default: heading_30)")
-    ap.add_argument("--duration", type=float, default=tuning.TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
+    ap.add_argument("--duration", type=float, default=TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
     return ap
 
