@@ -11,7 +11,8 @@ import pytest
 
 import nmea_reference  # noqa: F401  (registers HTC with pynmea2, whose lines the tests build)
 from ship_base.units import DEG, DEG_PER_MIN, KNOT, NMI
-from ship_nmea.parse import (DEFAULT_TALKERS, Apb, Cause, Htc, Rejection, RejectionCounter, Rmb, Xte, parse)
+from ship_nmea.parse import DEFAULT_TALKERS, RejectionCounter, parse
+from ship_nmea.received import Apb, Cause, Htc, Rejection, Rmb, Xte
 from ship_nmea.values import NorthReference, SteeringMode, TurnMode
 
 SEED = 61162

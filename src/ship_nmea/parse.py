@@ -1,9 +1,9 @@
 """What a chart plotter sends the bridge, validated: HTC, APB, RMB and XTE lines to typed values or a rejection.
 
 :func:`parse` takes one line (bytes or str, with or without its ``<CR><LF>``) and returns either
-a frozen dataclass of the accepted sentence (:class:`Htc`, :class:`Apb`, :class:`Rmb`,
-:class:`Xte`, in SI units) or a :class:`Rejection` with its :class:`Cause`. It never raises on
-any input bytes. The checks, in order; the first that fails is the cause:
+a frozen dataclass of the accepted sentence (:mod:`ship_nmea.received`: ``Htc``, ``Apb``, ``Rmb``,
+``Xte``, in SI units) or a ``Rejection`` with its ``Cause``. It never raises on any input bytes;
+the fields are read by :mod:`ship_nmea.fields`. The checks, in order; the first that fails is the cause:
 
 1. ``OVERLONG``: more than 82 characters with ``<CR><LF>`` (80 without), checked before anything
    is read, so a 100 kB line costs nothing.
@@ -38,13 +38,12 @@ time, so that a gateway can raise one alarm per cause.
 
 from __future__ import annotations
 
-import math
-import re
 from dataclasses import dataclass, field
-from enum import Enum
-from typing import Callable, Union
+from typing import Callable
 
 from ship_base.units import DEG, DEG_PER_MIN, KNOT, NMI
+from ship_nmea.fields import MAX_XTE_NM, FieldRejected, Fields
+from ship_nmea.received import Accepted, Apb, Cause, Htc, Rejection, Result, Rmb, Xte
 from ship_nmea.sentence import MAX_LINE, RESERVED, checksum, is_address
 from ship_nmea.values import (MAX_DISTANCE_NM, MAX_OFF_HEADING_DEG, MAX_RUDDER_DEG, MAX_TURN_RATE_DEG_MIN,
                               HeadingTrackControl, NorthReference, SteeringMode, TurnMode)
@@ -53,281 +52,18 @@ from ship_nmea.values import (MAX_DISTANCE_NM, MAX_OFF_HEADING_DEG, MAX_RUDDER_D
 #: receivers with a route function, integrated instrumentation and navigation systems.
 DEFAULT_TALKERS = frozenset({"EC", "EI", "GP", "GN", "II", "IN"})
 
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)")
-_LAT = re.compile(r"([0-9]{2})([0-9]{2}(?:\.[0-9]*)?)")
-_LON = re.compile(r"([0-9]{3})([0-9]{2}(?:\.[0-9]*)?)")
 _HEX = frozenset("0123456789ABCDEFabcdef")
 _BAD_IN_BODY = frozenset(c for c in RESERVED if c != ",")
-#: Mode indicators that mark data valid (N: not valid). IEC 61162-1: autonomous, differential,
-#: estimated, float RTK, manual, precise, RTK, simulator.
-_VALID_MODES = frozenset("ADEFMPRS")
-#: Largest cross-track error accepted [n.mile], in XTE, APB and RMB alike. The standard asks a sender to cap RMB's
-#: field at 9.99, but OpenCPN writes the error as it is (``%.3f``): a cap here would refuse a plotter's real RMB.
-MAX_XTE_NM = 99.99
 
 
-class Cause(Enum):
-    """Why a line was rejected (see the module docstring for the order of the checks)."""
-
-    OVERLONG = "longer than 82 characters"
-    EMPTY = "an empty line"
-    NON_ASCII = "a byte outside 7-bit ASCII"
-    NO_START = "does not start with $"
-    NO_CHECKSUM = "no *hh checksum at its end"
-    BAD_CHARACTER = "a control or reserved character inside the sentence"
-    BAD_CHECKSUM = "the checksum does not match"
-    BAD_ADDRESS = "the address is not a 2-letter talker and a 3-letter formatter"
-    UNSUPPORTED = "a sentence the bridge does not take"
-    UNKNOWN_TALKER = "a talker the bridge does not listen to"
-    FIELD_COUNT = "a wrong number of fields"
-    DATA_INVALID = "the sender marks its data not valid"
-    MISSING_FIELD = "a required field is empty"
-    MALFORMED_FIELD = "a field is not in its format"
-    OUT_OF_RANGE = "a value outside its field's range"
-
-
-@dataclass(frozen=True)
-class Rejection:
-    """A line refused: its cause and a short, printable account of it."""
-
-    cause: Cause
-    detail: str
-
-
-@dataclass(frozen=True)
-class Xte:
-    """XTE, cross-track error, measured.
-
-    Attributes
-    ----------
-    talker : str
-    cross_track_error : float
-        [m], positive to starboard of the track.
-    mode : str or None
-        Mode indicator (A, D, E, F, M, P, R, S), None in the 5-field form.
-    """
-
-    talker: str
-    cross_track_error: float
-    mode: str | None
-
-
-@dataclass(frozen=True)
-class Apb:
-    """APB, heading/track controller (autopilot) sentence B.
-
-    Attributes
-    ----------
-    talker : str
-    cross_track_error : float
-        [m], positive to starboard of the track.
-    arrival_circle_entered, perpendicular_passed : bool
-        At the destination waypoint.
-    bearing_origin_to_destination : float
-        [rad], from the north in ``bearing_origin_reference``.
-    bearing_origin_reference : NorthReference
-    destination_id : str
-    bearing_to_destination : float
-        From the present position [rad].
-    bearing_to_destination_reference : NorthReference
-    heading_to_steer : float
-        To the destination [rad].
-    heading_to_steer_reference : NorthReference
-    mode : str or None
-    """
-
-    talker: str
-    cross_track_error: float
-    arrival_circle_entered: bool
-    perpendicular_passed: bool
-    bearing_origin_to_destination: float
-    bearing_origin_reference: NorthReference
-    destination_id: str
-    bearing_to_destination: float
-    bearing_to_destination_reference: NorthReference
-    heading_to_steer: float
-    heading_to_steer_reference: NorthReference
-    mode: str | None
-
-
-@dataclass(frozen=True)
-class Rmb:
-    """RMB, recommended minimum navigation information.
-
-    Attributes
-    ----------
-    talker : str
-    cross_track_error : float
-        [m], positive to starboard of the track.
-    origin_id, destination_id : str
-        Waypoint identifiers (origin may be empty).
-    destination_lat_deg, destination_lon_deg : float
-        Geodetic position of the destination waypoint [deg], north and east positive.
-    range_to_destination : float
-        [m].
-    bearing_to_destination : float
-        [rad], true.
-    closing_velocity : float
-        Velocity towards the destination [m/s] (negative when moving away).
-    arrived : bool
-        Arrival alarm (A: arrival circle entered or perpendicular passed).
-    mode : str or None
-    """
-
-    talker: str
-    cross_track_error: float
-    origin_id: str
-    destination_id: str
-    destination_lat_deg: float
-    destination_lon_deg: float
-    range_to_destination: float
-    bearing_to_destination: float
-    closing_velocity: float
-    arrived: bool
-    mode: str | None
-
-
-@dataclass(frozen=True)
-class Htc:
-    """HTC, heading/track control command: a heading order (or track, or rudder order).
-
-    Attributes
-    ----------
-    talker : str
-    control : HeadingTrackControl
-        Fields 1-13 in SI; a null field is None (no value).
-    command : bool or None
-        Field 14 of the newer edition, the sentence status flag: True for C (a command to change
-        settings), False for R (a report of the current settings); None in the 13-field form
-        (every HTC is a command).
-    """
-
-    talker: str
-    control: HeadingTrackControl
-    command: bool | None
-
-
-Accepted = Union[Xte, Apb, Rmb, Htc]
-Result = Union[Xte, Apb, Rmb, Htc, Rejection]
-
-
-class _Reject(Exception):
-    """Raised inside the field readers, turned into a :class:`Rejection` by :func:`parse`."""
-
-    def __init__(self, cause: Cause, detail: str) -> None:
-        super().__init__(detail)
-        self.cause = cause
-        self.detail = detail
-
-
-class _Fields:
-    """Readers of the data fields of one sentence, each raising :class:`_Reject` naming the field."""
-
-    def __init__(self, formatter: str, data: list[str]) -> None:
-        self.formatter = formatter
-        self.data = data
-
-    def _where(self, i: int) -> str:
-        return f"{self.formatter} field {i + 1} {self.data[i]!r}"
-
-    def text(self, i: int) -> str:
-        return self.data[i]
-
-    def number(self, i: int, lo: float, hi: float, required: bool = True) -> float | None:
-        text = self.data[i]
-        if not text:
-            if required:
-                raise _Reject(Cause.MISSING_FIELD, f"{self.formatter} field {i + 1} is empty")
-            return None
-        if not _NUMBER.fullmatch(text):
-            raise _Reject(Cause.MALFORMED_FIELD, f"{self._where(i)} is not a decimal number")
-        value = float(text)
-        if not (math.isfinite(value) and lo <= value <= hi):
-            raise _Reject(Cause.OUT_OF_RANGE, f"{self._where(i)} is outside {lo:g}..{hi:g}")
-        return value
-
-    def letter(self, i: int, allowed: str, required: bool = True) -> str | None:
-        text = self.data[i]
-        if not text:
-            if required:
-                raise _Reject(Cause.MISSING_FIELD, f"{self.formatter} field {i + 1} is empty")
-            return None
-        if len(text) != 1 or text not in allowed:
-            raise _Reject(Cause.MALFORMED_FIELD, f"{self._where(i)} is not one of {', '.join(allowed)}")
-        return text
-
-    def status(self, i: int) -> None:
-        """A data-valid flag: A passes, V rejects the sentence as DATA_INVALID."""
-        if self.letter(i, "AV") == "V":
-            raise _Reject(Cause.DATA_INVALID, f"{self.formatter} field {i + 1} is V (data not valid)")
-
-    def mode(self, i: int) -> str | None:
-        """The optional mode indicator (last field of the newer editions); N rejects as DATA_INVALID."""
-        if i >= len(self.data):
-            return None
-        mode = self.letter(i, "ADEFMNPRS", required=False)
-        if mode == "N":
-            raise _Reject(Cause.DATA_INVALID, f"{self.formatter} field {i + 1} is N (data not valid)")
-        return mode
-
-    def flag(self, i: int, required: bool = True) -> bool | None:
-        value = self.letter(i, "AV", required)
-        return None if value is None else value == "A"
-
-    def enum(self, i: int, kind: type[Enum], required: bool = True):
-        value = self.letter(i, "".join(m.value for m in kind), required)
-        return None if value is None else kind(value)
-
-    def direction(self, i: int, required: bool = True) -> float | None:
-        """A direction in degrees 0..360 as [rad]."""
-        value = self.number(i, 0.0, 360.0, required)
-        return None if value is None else value * DEG
-
-    def cross_track(self, i: int, limit_nm: float) -> float:
-        """Fields i (magnitude), i + 1 (direction to steer L/R), i + 2 (unit N or K) as a signed error [m]."""
-        magnitude = self.number(i, 0.0, limit_nm)
-        steer = self.letter(i + 1, "LR", required=magnitude != 0.0)
-        unit = self.letter(i + 2, "NK")
-        metres = magnitude * (NMI if unit == "N" else 1000.0)
-        if unit == "K" and metres > limit_nm * NMI:
-            raise _Reject(Cause.OUT_OF_RANGE, f"{self._where(i)} km is beyond {limit_nm:g} n.miles")
-        return metres if steer == "L" else -metres
-
-    def cross_track_rmb(self, i: int) -> float:
-        """RMB's fields i (magnitude, n.miles) and i + 1 (direction to steer): no unit field."""
-        magnitude = self.number(i, 0.0, MAX_XTE_NM)
-        steer = self.letter(i + 1, "LR", required=magnitude != 0.0)
-        return magnitude * NMI if steer == "L" else -magnitude * NMI
-
-    def unsigned(self, i: int, hi: float, scale: float) -> float | None:
-        """An optional field 0..hi, times ``scale`` (to SI)."""
-        value = self.number(i, 0.0, hi, required=False)
-        return None if value is None else value * scale
-
-    def coordinate(self, i: int, pattern: re.Pattern, limit: float, hemispheres: str) -> float:
-        """Fields i (``ddmm.mm`` / ``dddmm.mm``) and i + 1 (hemisphere) as signed degrees."""
-        text = self.data[i]
-        if not text:
-            raise _Reject(Cause.MISSING_FIELD, f"{self.formatter} field {i + 1} is empty")
-        match = pattern.fullmatch(text)
-        if not match:
-            raise _Reject(Cause.MALFORMED_FIELD, f"{self._where(i)} is not a {'ddmm.mm' if limit == 90 else 'dddmm.mm'} position")
-        degrees, minutes = int(match.group(1)), float(match.group(2))
-        value = degrees + minutes / 60.0
-        if minutes >= 60.0 or value > limit:
-            raise _Reject(Cause.OUT_OF_RANGE, f"{self._where(i)} is beyond {limit:g} deg or has 60 minutes or more")
-        hemisphere = self.letter(i + 1, hemispheres)
-        return value if hemisphere == hemispheres[0] else -value
-
-
-def _xte(talker: str, f: _Fields) -> Xte:
+def _xte(talker: str, f: Fields) -> Xte:
     f.status(0)
     f.status(1)
     mode = f.mode(5)
     return Xte(talker, f.cross_track(2, MAX_XTE_NM), mode)
 
 
-def _apb(talker: str, f: _Fields) -> Apb:
+def _apb(talker: str, f: Fields) -> Apb:
     f.status(0)
     f.status(1)
     mode = f.mode(14)
@@ -336,15 +72,15 @@ def _apb(talker: str, f: _Fields) -> Apb:
                f.direction(10), f.enum(11, NorthReference), f.direction(12), f.enum(13, NorthReference), mode)
 
 
-def _rmb(talker: str, f: _Fields) -> Rmb:
+def _rmb(talker: str, f: Fields) -> Rmb:
     f.status(0)
     mode = f.mode(13)
     xte = f.cross_track_rmb(1)
-    return Rmb(talker, xte, f.text(3), f.text(4), f.coordinate(5, _LAT, 90.0, "NS"), f.coordinate(7, _LON, 180.0, "EW"),
+    return Rmb(talker, xte, f.text(3), f.text(4), f.latitude(5), f.longitude(7),
                f.number(9, 0.0, 99999.9) * NMI, f.direction(10), f.number(11, -999.9, 999.9) * KNOT, f.flag(12), mode)
 
 
-def _htc(talker: str, f: _Fields) -> Htc:
+def _htc(talker: str, f: Fields) -> Htc:
     command = None
     if len(f.data) == 14:
         status = f.letter(13, "RC", required=False)
@@ -369,7 +105,7 @@ def _htc(talker: str, f: _Fields) -> Htc:
 
 
 #: Per formatter: the field counts of its editions and the reader of its fields.
-SENTENCES: dict[str, tuple[frozenset[int], Callable[[str, _Fields], Accepted]]] = {
+SENTENCES: dict[str, tuple[frozenset[int], Callable[[str, Fields], Accepted]]] = {
     "XTE": (frozenset({5, 6}), _xte),
     "APB": (frozenset({14, 15}), _apb),
     "RMB": (frozenset({13, 14}), _rmb),
@@ -428,8 +164,8 @@ def parse(line: bytes | bytearray | str, talkers: frozenset[str] = DEFAULT_TALKE
     if len(data) not in counts:
         return Rejection(Cause.FIELD_COUNT, f"{formatter} with {len(data)} fields, expected {' or '.join(map(str, sorted(counts)))}")
     try:
-        return reader(talker, _Fields(formatter, data))
-    except _Reject as rejected:
+        return reader(talker, Fields(formatter, data))
+    except FieldRejected as rejected:
         return Rejection(rejected.cause, rejected.detail)
 
 
