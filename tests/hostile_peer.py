@@ -27,6 +27,7 @@ route FRAME N,E ...   what ``ros2 topic pub --once -w 2 --keep-alive 1 /bridge/r
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import random
@@ -39,16 +40,21 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from spin import spin_until  # tests/, this script's directory: test code, not the project's
+
 DEFAULT = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 #: The other attacks' writers keep what they send until every reader has it (a loaded host takes it late).
 KEPT = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
+def spinner(node):
+    """``spin_once`` of ``node`` for :func:`spin.spin_until`."""
+    return functools.partial(rclpy.spin_once, node)
+
+
 def wait_matched(node, pub, n: int = 1, timeout: float = 30.0) -> None:
     """Until ``pub`` has ``n`` readers, as ``ros2 topic pub`` waits (only the one-shot order does this)."""
-    end = time.monotonic() + timeout
-    while pub.get_subscription_count() < n and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.02)
+    spin_until(spinner(node), lambda: pub.get_subscription_count() >= n, timeout, f"{n} reader(s) of {pub.topic_name}")
 
 
 def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0) -> None:
@@ -57,23 +63,17 @@ def wait_readers(node, pub, names: tuple[str, ...], timeout: float = 60.0) -> No
     A count alone can be met by the wrong readers (a subscription of this peer's own, just
     destroyed, still counted): then a volatile burst misses a reader that matched late.
     """
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
+    def matched() -> bool:
         readers = node.get_subscriptions_info_by_topic(pub.topic_name)
-        if set(names) <= {r.node_name for r in readers} and pub.get_subscription_count() >= len(readers):
-            return
-        rclpy.spin_once(node, timeout_sec=0.02)
-    raise SystemExit(f"{pub.topic_name}: {names} not all matched within {timeout:g} s")
+        return set(names) <= {r.node_name for r in readers} and pub.get_subscription_count() >= len(readers)
+
+    spin_until(spinner(node), matched, timeout, f"{names} all matched on {pub.topic_name}")
 
 
 def latest_state(node, timeout: float = 10.0) -> JointState:
     got: list[JointState] = []
     node.create_subscription(JointState, "/ship/state", got.append, DEFAULT)  # kept: see wait_readers
-    end = time.monotonic() + timeout
-    while not got and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.02)
-    if not got:
-        raise SystemExit("no /ship/state on the domain")
+    spin_until(spinner(node), lambda: got, timeout, "a /ship/state on the domain")
     return got[-1]
 
 
@@ -85,13 +85,13 @@ def paced(items, rate: float):
         time.sleep(max(0.0, t - time.monotonic()))
 
 
-def delivered(pub, timeout: float = 10.0) -> None:
-    """Wait until every reader has acknowledged everything sent, ``timeout`` s at most (the writer keeps its whole
-    history, so on a loaded host the burst arrives late, not lost), then a moment for the readers' side."""
+def delivered(pub, timeout: float = 30.0) -> None:
+    """Wait until every reader has acknowledged everything sent (the writer keeps its whole history, so on a loaded
+    host the burst arrives late, not lost): what a reader acknowledged is in its history, whenever it takes it."""
     from rclpy.duration import Duration
 
-    pub.wait_for_all_acked(Duration(seconds=timeout))
-    time.sleep(0.5)
+    if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+        raise SystemExit(f"{pub.topic_name}: not every reader acknowledged the burst within {timeout:g} s")
 
 
 def order(node, course: float) -> dict:
@@ -191,11 +191,21 @@ def bias(node, seconds: float) -> dict:
     return {"commands": sent}
 
 
+def alarm_naming(node, status: str, text: str):
+    """A reader of ``/diagnostics``; it returns the first message of ``status`` whose text holds ``text``, or None."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    seen: list[str] = []
+    node.create_subscription(DiagnosticArray, "/diagnostics",
+                             lambda m: seen.extend(s.message for s in m.status if s.name == status and text in s.message), DEFAULT)
+    return lambda: seen[0] if seen else None
+
+
 def states(node) -> dict:
     own = latest_state(node)
+    alarmed = alarm_naming(node, "autopilot/foreign_publisher", node.get_name())  # before it can be raised
     pub = node.create_publisher(JointState, "/ship/state", KEPT)
     wait_readers(node, pub, ("autopilot", "recorder"))  # and the test's watcher, and this peer's own reader
-    time.sleep(0.5)  # and their side of the discovery: these are volatile one-off messages
     for k in range(20):
         m = JointState(name=["yaw", "rudder"], position=[1.0, 0.0], velocity=[0.0, 0.0])
         m.header.frame_id = "gintruder/base_link_frd"
@@ -207,8 +217,9 @@ def states(node) -> dict:
     forged.header.stamp.sec = own.header.stamp.sec + 500
     pub.publish(forged)
     delivered(pub)
-    time.sleep(2.0)  # long enough for the graph's introspection (once a second) to see this publisher
-    return {"foreign_states": 20, "forged_states": 1}
+    # the graph's introspection looks once a second: this publisher stays until the autopilot has named it
+    text = spin_until(spinner(node), alarmed, 60, "the autopilot's foreign_publisher alarm naming this peer")
+    return {"foreign_states": 20, "forged_states": 1, "alarm": text}
 
 
 def flood(node, n: int, value: float) -> dict:

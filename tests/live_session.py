@@ -9,6 +9,7 @@ from contextlib import contextmanager
 
 from ship_msgs import convert as C
 from ship_msgs import topics as T
+from spin import spin_until
 
 
 @contextmanager
@@ -60,12 +61,7 @@ class Bridge:
             self.t = C.stamp_ns(m.header.stamp) * 1e-9
 
     def until(self, cond, timeout: float, what: str) -> None:
-        import time
-
-        end = time.monotonic() + timeout
-        while not cond() and time.monotonic() < end:
-            self.ex.spin_once(timeout_sec=0.02)
-        assert cond(), f"timed out waiting for {what}"
+        spin_until(self.ex.spin_once, cond, timeout, what)
 
     def sail(self, seconds: float) -> None:
         """Wait ``seconds`` of sim time."""

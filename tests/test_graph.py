@@ -7,7 +7,6 @@ so nothing here hears or disturbs another graph on the machine.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from ship_bridge.run import run_scenario
 from ship_msgs import convert as C
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from spin import spin_until
 
 pytestmark = pytest.mark.graph
 
@@ -97,20 +97,14 @@ def test_replayed_sensor_messages_give_the_recorded_commands_exactly(scenario_ru
     ex.add_node(ap.node)
     ex.add_node(probe)
 
-    def spin_until(cond, timeout=5.0):
-        end = time.monotonic() + timeout
-        while not cond() and time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.005)
-        assert cond()
-
-    spin_until(lambda: all(p.get_subscription_count() for p in pubs.values()))
+    spin_until(ex.spin_once, lambda: all(p.get_subscription_count() for p in pubs.values()), 5, "the autopilot's subscriptions")
     # Within one instant an order applies before the state (the plant waits for its acknowledgement).
     msgs = sorted(read_raw(log, [T.STATE.name, T.COURSE_ORDER.name]), key=lambda m: (m.log_time, m.topic != T.COURSE_ORDER.name))
     for m in msgs:
         replies = courses if m.topic == T.COURSE_ORDER.name else commands
         n = len(replies)
         pubs[m.topic].publish(C.signed_again(key, m.topic, m.data))
-        spin_until(lambda: len(replies) > n)
+        spin_until(ex.spin_once, lambda: len(replies) > n, 5, f"the answer to {m.topic} at {m.log_time} ns")
     recorded = [m.position[0] for _, _, m in read_messages(log, [T.RUDDER_COMMAND.name])]
     replayed = [m.position[0] for m in commands]
     assert len(replayed) == len(recorded) == int(DURATION / 0.1) + 1

@@ -8,7 +8,6 @@ the model (no delay, no rounding beyond the heading's wrap).
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -25,6 +24,7 @@ from ship_sim.node import PlantNode
 from ship_sim.scenario import SetpointEvent
 from ship_sim.vessel import vessel_info
 from ship_msgs.auth import LinkKey
+from spin import spin_until
 
 KEY = LinkKey.generate()  # the run key the nodes under test share with the test
 
@@ -34,13 +34,6 @@ GAINS = PDGains(kp=16.0, kd=700.0)
 LIMIT = math.radians(35)
 GRAPH = "gtest"
 FRAME = T.graph_frame(GRAPH)
-
-
-def spin_until(executor, condition, timeout=10.0):
-    end = time.monotonic() + timeout
-    while not condition() and time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.01)
-    return condition()
 
 
 @pytest.fixture
@@ -59,7 +52,8 @@ def autopilot_rig(ros_context):
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(ap.node)
     ex.add_node(probe)
-    assert spin_until(ex, lambda: pub_state.get_subscription_count() and pub_order.get_subscription_count() and ap.pub_command.get_subscription_count())
+    spin_until(ex.spin_once, lambda: pub_state.get_subscription_count() and pub_order.get_subscription_count() and ap.pub_command.get_subscription_count(),
+               10, "the rig's publishers and the autopilot's command to match")
     yield ap, ex, pub_state, pub_order, got, courses
     ex.shutdown()
     probe.destroy_node()
@@ -92,10 +86,10 @@ def _command(data):
 def test_autopilot_answers_each_state_with_eq4_its_stamp_and_the_graphs_frame(autopilot_rig):
     ap, ex, pub_state, pub_order, got, courses = autopilot_rig
     pub_order.publish(_order(30.0, ns=700_000_000))
-    assert spin_until(ex, lambda: courses)
+    spin_until(ex.spin_once, lambda: courses, 10, "the acknowledged course")
     assert _course(courses[-1]) == (700_000_000, pytest.approx(30.0))  # acknowledged with the order's stamp
     pub_state.publish(_state(1_200_000_000, math.radians(10), 0.001))
-    assert spin_until(ex, lambda: len(got) == 1)
+    spin_until(ex.spin_once, lambda: len(got) == 1, 10, "the answer to the state")
     ns, frame, cmd = _command(got[0])  # signed with the run's key
     assert ns == 1_200_000_000 and frame == FRAME
     assert cmd == pytest.approx(float(pd_rudder_command(math.radians(10), math.radians(30), 0.001, GAINS.kp, GAINS.kd, LIMIT)))
@@ -106,11 +100,11 @@ def test_a_state_or_an_order_without_the_run_key_is_not_taken(autopilot_rig, for
     """A copy of the graph's frame_id and stamp is not the graph's: not answered, not steered, alarmed."""
     ap, ex, pub_state, pub_order, got, courses = autopilot_rig
     pub_order.publish(_order(20.0))
-    assert spin_until(ex, lambda: len(courses) == 1)
+    spin_until(ex.spin_once, lambda: len(courses) == 1, 10, "the acknowledged course")
     pub_order.publish(_order(90.0, ns=1, key=forged))
     pub_state.publish(_state(0, 1.0, 0.0, key=forged))
     pub_state.publish(_state(100_000_000, 1.0, 0.0))  # the graph's own, after both on the same writers: answered
-    assert spin_until(ex, lambda: got)  # an answer to the forged state would have come first
+    spin_until(ex.spin_once, lambda: got, 10, "the answer to the graph's state")  # an answer to the forged state would have come first
     assert [_command(m)[0] for m in got] == [100_000_000] and ap.foreign == 2 and ap.core.panel.is_active("foreign_input")
     assert [_course(c)[1] for c in courses] == [pytest.approx(20.0)]  # the forged order was never taken
     assert _command(got[0])[2] == pytest.approx(max(GAINS.kp * (math.radians(20) - 1.0), -LIMIT))
@@ -120,12 +114,12 @@ def test_a_state_that_fails_validation_is_answered_with_the_held_command(autopil
     """Lockstep waits for an answer, so a bad gyro state of this graph is answered: the last good command, same stamp."""
     ap, ex, pub_state, pub_order, got, courses = autopilot_rig
     pub_order.publish(_order(20.0))
-    assert spin_until(ex, lambda: courses)
+    spin_until(ex.spin_once, lambda: courses, 10, "the acknowledged course")
     pub_state.publish(_state(100_000_000, 0.0, 0.0))
-    assert spin_until(ex, lambda: len(got) == 1)
+    spin_until(ex.spin_once, lambda: len(got) == 1, 10, "the answer to the state")
     pub_state.publish(_state(200_000_000, float("nan"), 0.0))
     pub_state.publish(_state(300_000_000, 0.0, 0.0, names=("rudder",)))
-    assert spin_until(ex, lambda: len(got) == 3)
+    spin_until(ex.spin_once, lambda: len(got) == 3, 10, "the answers to the bad states")
     assert ap.rejected == 2
     assert [_command(m)[0] for m in got[1:]] == [200_000_000, 300_000_000]
     assert [_command(m)[2] for m in got[1:]] == [_command(got[0])[2]] * 2
@@ -155,7 +149,7 @@ def test_plant_and_autopilot_in_lockstep_reproduce_the_pure_closed_loop(ros_cont
     ex = SingleThreadedExecutor(context=ros_context)
     for n in (plant.node, ap.node, probe):
         ex.add_node(n)
-    assert spin_until(ex, lambda: plant.done and len(states) == 601 and len(odometry) == 601, timeout=60)
+    spin_until(ex.spin_once, lambda: plant.done and len(states) == 601 and len(odometry) == 601, 60, "the 60 s run's 601 states and odometry")
     assert plant.protocol.stats.timeouts == {T.AUTOPILOT: 0}
     ref = simulate(ore_carrier, GAINS.kp, GAINS.kd, [(0.0, math.radians(30)), (30.0, math.radians(350))], duration)
     heading = np.unwrap([m.position[0] for m in states])

@@ -11,6 +11,7 @@ from ship_base.config import ConfigError
 from ship_msgs import params
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from spin import spin_until
 
 KEY = LinkKey.generate()  # the run key the nodes under test share with the test
 
@@ -192,15 +193,11 @@ def test_a_parameters_file_design_is_in_service_before_the_first_state(tmp_path,
 
 @pytest.mark.ros
 def test_a_stabilizer_redesign_runs_in_the_background_and_is_switched_in_at_the_next_state(ros_context, cruise_vessel):
-    import time
-
     st = _stabilizer(cruise_vessel, ros_context)
     before = st.core.controller
     assert _set(st.node, "fwlqr.rho", 0.5) == (True, "")
     assert st.core.controller is before  # still in service until the next state
-    end = time.monotonic() + 20
-    while st._designed is None and time.monotonic() < end:
-        time.sleep(0.01)
+    spin_until(None, lambda: st._designed is not None, 20, "the background redesign")
     st._switch_if_designed()
     assert st.core.controller is not before and st.redesigns == 1
     ok, reason = _set(st.node, "actuators", ["fin", "rudder"])
@@ -335,7 +332,6 @@ def test_each_sea_parameter_puts_exactly_that_sea_in_for_the_next_step(ros_conte
 ])
 def test_each_design_parameter_switches_in_exactly_that_design(ros_context, cruise_vessel, name, value, key):
     import copy
-    import time
 
     import numpy as np
 
@@ -344,9 +340,7 @@ def test_each_design_parameter_switches_in_exactly_that_design(ros_context, crui
 
     st = _stabilizer(cruise_vessel, ros_context)
     assert _set(st.node, name, value) == (True, "")
-    end = time.monotonic() + 20
-    while st._designed is None and time.monotonic() < end:
-        time.sleep(0.01)
+    spin_until(None, lambda: st._designed is not None, 20, "the background redesign")
     st._switch_if_designed()  # what the next state does
     mapping = copy.deepcopy(read_yaml(resolve("bridge", "stabilizer")))
     node = mapping

@@ -20,6 +20,7 @@ import pytest
 
 from ship_bridge.bag import LogError, TruncatedLogWarning, check_metadata, load_log, mcap_file, read_messages, reindex
 from ship_msgs import topics as T
+from spin import spin_until
 
 N_MAX = 4000
 
@@ -52,6 +53,7 @@ def _cdr_serializers():
 
 @pytest.mark.graph
 def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
+    from rclpy.duration import Duration
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
@@ -68,15 +70,9 @@ def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
     clock, state = _cdr_serializers()
     sent: dict[str, list[bytes]] = {T.CLOCK.name: [], T.STATE.name: []}
     try:
-        end = time.monotonic() + 30
-        while not all(p.get_subscription_count() for p in pubs.values()) and time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.02)
-        assert all(p.get_subscription_count() for p in pubs.values()), "the recorder never subscribed"
-        # Matching is seen at the writer first; give the recorder's readers time to match the writers
-        # too (the plant's settle), else early samples come later as transient-local history.
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.02)
+        spin_until(ex.spin_once, lambda: all(p.get_subscription_count() for p in pubs.values()), 30, "the recorder to subscribe")
+        # Matching is seen at the writer first: the feed goes on once the recorder has acknowledged the first state, so
+        # its reader has matched this writer too (else the early samples come late, as repairs).
         path = None
         for k in range(N_MAX):
             ns = k * 100_000_000
@@ -84,7 +80,9 @@ def test_sigkilled_recorder_leaves_a_readable_prefix(tmp_path, ros_context):
             pubs[T.STATE.name].publish(signed)
             sent[T.STATE.name].append(plain)
             sent[T.CLOCK.name].append(clock(ns))  # what the recorder logs after each state
-            time.sleep(0.0005)
+            if k == 0:
+                assert pubs[T.STATE.name].wait_for_all_acked(Duration(seconds=30)), "the recorder never acknowledged the first state"
+            time.sleep(0.0005)  # paced, at most 2 kHz: a feed, not a wait
             path = path or next(out.glob("*.mcap"), None)
             if path is not None and k % 50 == 0 and path.stat().st_size > 12_000:  # several chunks are on disk
                 break

@@ -8,7 +8,6 @@ autopilot to the recorded commands, bit for bit.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +27,7 @@ from ship_msgs import topics as T
 from ship_sim.cruise import pods
 from ship_sim.vessel import VesselContext, load_vessel
 from ship_msgs.auth import LinkKey
+from spin import spin_until
 
 KEY = LinkKey.generate()  # the run key the nodes under test share with the test
 
@@ -106,15 +106,12 @@ def test_node_answers_its_graphs_states_with_the_cores_command(ros_context, crui
     ex.add_node(node.node)
     ex.add_node(probe)
     try:
-        end = time.monotonic() + 10
-        while not (pub.get_subscription_count() and node.pub_command.get_subscription_count()) and time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.01)
+        spin_until(ex.spin_once, lambda: pub.get_subscription_count() and node.pub_command.get_subscription_count(), 10,
+                   "the stabilizer's state and command topics to match")
         for ns, key in ((0, None), (0, KEY), (100_000_000, KEY)):  # a copy without the run's tag, then the graph's own
             args = (ns, "gtest/base_link_frd", NAMES, [0.0, 0.05, 0.1, 0.0, 0.0], [0.1, 0.02, 0.001, 0.0, 0.0])
             pub.publish(C.joint_state_bytes(*args) if key is None else C.signed_joint_state(key, T.STATE.name, *args))
-        end = time.monotonic() + 5
-        while len(got) < 2 and time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.01)
+        spin_until(ex.spin_once, lambda: len(got) >= 2, 5, "the answers to the graph's two states")
         assert [C.stamp_ns(m.header.stamp) for m in got] == [0, 100_000_000] and node.foreign == 1
         expected = [list(reference.state(ns, _state(ns))) for ns in (0, 100_000_000)]
         assert [list(m.position) for m in got] == expected and list(got[0].name) == ["fin", "pod"]
@@ -174,11 +171,7 @@ def test_replay_into_fresh_stabilizer_and_autopilot_gives_the_recorded_commands(
     ex.add_node(stab.node)
     ex.add_node(ap.node)
     try:
-        replayer.run(ex)
-        end = time.monotonic() + 2
-        while time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.01)
-        result = replayer.result
+        result = replayer.run(ex)  # each state's answers awaited by their stamps (a late one is a timeout)
     finally:
         ex.shutdown()
         replayer.destroy()
