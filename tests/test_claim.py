@@ -9,6 +9,7 @@ import pytest
 
 from ship_bridge.run import BRINGUP
 from ship_msgs.graph import CLAIM_PREFIX, claim_name, claims_before, parse_claim
+from scenario_files import write_scenario
 
 HERE = "h0st"
 
@@ -48,8 +49,7 @@ def test_a_name_that_is_no_claim_is_refused_as_ones_own():
 @pytest.mark.graph
 def test_of_two_bringups_started_at_the_same_moment_exactly_one_runs(tmp_path):
     """Both claim at once; the younger sees the older in its first look and gives way with exit 2, before any node."""
-    scenario = tmp_path / "short.yaml"
-    scenario.write_text("vessel: ore_carrier\nduration_s: 20\nsetpoints: [{time_s: 0, course_deg: 10}]\n")
+    scenario = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 20, "setpoints": [{"time_s": 0, "course_deg": 10}]}, "short")
     procs = [subprocess.Popen([*BRINGUP, "--scenario", str(scenario), "--log-dir", str(tmp_path / f"logs{i}")],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(2)]
     results = [(p.wait(timeout=120), *p.communicate()) for p in procs]

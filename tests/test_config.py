@@ -10,6 +10,7 @@ from ship_base.config import ConfigError, load, load_file
 from ship_sim.scenario import load_scenario
 from ship_sim.ore_carrier import OreCarrierParams, SteeringGear
 from ship_sim.vessel import read_vessel_file, load_vessel
+from scenario_files import write_scenario
 
 GOOD_GEAR = {"time_constant_s": 2.5, "rate_limit_deg_s": 3.0, "backlash_deg": 1.0, "angle_limit_deg": 35.0}
 
@@ -68,8 +69,7 @@ def test_missing_file_and_bad_yaml(tmp_path):
 def test_unknown_vessel_lists_known_ones(tmp_path):
     with pytest.raises(ConfigError, match=r"unknown vessel 'titanic'; expected one of: .*ore_carrier"):
         load_vessel("titanic")
-    scenario = tmp_path / "s.yaml"
-    scenario.write_text("vessel: titanic\nduration_s: 10\n")
+    scenario = write_scenario(tmp_path, {"vessel": "titanic", "duration_s": 10}, "s")
     with pytest.raises(ConfigError, match=r"unknown vessel 'titanic'"):
         load_scenario(scenario)
 
@@ -82,14 +82,14 @@ def test_unknown_vessel_model(tmp_path):
 
 
 def test_scenario_checks(tmp_path):
-    f = tmp_path / "s.yaml"
-    f.write_text("vessel: ore_carrier\nduration_s: 10\nsetpoints: [{time_s: 5, course_deg: 1}, {time_s: 1, course_deg: 2}]\n")
+    f = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 10,
+                                  "setpoints": [{"time_s": 5, "course_deg": 1}, {"time_s": 1, "course_deg": 2}]}, "s")
     with pytest.raises(ConfigError, match="expected increasing time_s"):
         load_scenario(f)
-    f.write_text("vessel: ore_carrier\nduration_s: 10\ncontrollers: [autopilot, helmsman]\n")
+    write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 10, "controllers": ["autopilot", "helmsman"]}, "s")
     with pytest.raises(ConfigError, match=r"controllers\[1\]: expected one of 'autopilot', 'stabilizer', found 'helmsman'"):
         load_scenario(f)
-    f.write_text("vessel: ore_carrier\nduration_s: -1\n")
+    write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": -1}, "s")
     with pytest.raises(ConfigError, match=r"s\.yaml: duration_s: expected a positive duration in s \(> 0 and <= 1e\+07\), found -1"):
         load_scenario(f)
 

@@ -7,7 +7,6 @@ between topics depends on which DDS reader thread delivers first and is not part
 
 from __future__ import annotations
 
-import textwrap
 from collections import defaultdict
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import pytest
 from ship_bridge.bag import load_log
 from ship_bridge.run import run_scenario
 from ship_msgs import topics as T
+from scenario_files import write_scenario
 
 pytestmark = pytest.mark.graph
 
@@ -38,18 +38,10 @@ def _per_topic(log: Path) -> dict[str, list[tuple[int, bytes]]]:
 
 
 def test_two_runs_with_one_seed_give_identical_logs(tmp_path, module_domain):
-    scenario = tmp_path / "determinism.yaml"
-    scenario.write_text(textwrap.dedent(f"""
-        vessel: ore_carrier
-        duration_s: {DURATION}
-        seed: 2024
-        initial_heading_deg: 340.0
-        setpoints:
-          - {{time_s: 0.0, course_deg: 10.0}}
-          - {{time_s: 8.0, course_deg: 350.0}}
-          - {{time_s: 14.0, course_deg: 20.0}}
-        yaw_disturbance: {{std_deg_s: 0.1, correlation_time_s: 5.0}}
-    """))
+    scenario = write_scenario(tmp_path, {
+        "vessel": "ore_carrier", "duration_s": DURATION, "seed": 2024, "initial_heading_deg": 340.0,
+        "setpoints": [{"time_s": 0.0, "course_deg": 10.0}, {"time_s": 8.0, "course_deg": 350.0}, {"time_s": 14.0, "course_deg": 20.0}],
+        "yaw_disturbance": {"std_deg_s": 0.1, "correlation_time_s": 5.0}}, "determinism")
     from concurrent.futures import ThreadPoolExecutor
 
     from ship_msgs.rosenv import private_domain

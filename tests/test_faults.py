@@ -17,7 +17,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,26 +27,13 @@ from ship_bridge.run import children_of
 from ship_msgs import convert as C
 from ship_msgs import rosenv
 from ship_msgs import topics as T
+from scenario_files import write_scenario
+from spin import spin_until
 
 REPO = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(REPO / "scripts" / "bringup.py")]
 graph = pytest.mark.graph
-
-
-def _scenario(tmp_path: Path, body: str, name: str = "fault") -> Path:
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(textwrap.dedent(body))
-    return path
-
-
-def _wait_for(cond, timeout: float, what: str):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = cond()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
+ORE_10S = {"vessel": "ore_carrier", "duration_s": 10}
 
 
 def _alarms(log: str) -> list[tuple[float, str, int]]:
@@ -68,6 +54,15 @@ def _orphan_segments(names: set[str]) -> set[str]:
     return rosenv.stale_shm_segments(names)
 
 
+def _mapped_segments(pid: int) -> set[str]:
+    """The Fast DDS shared-memory segments (``fastrtps_<16 hex>``) process ``pid`` maps."""
+    import re
+
+    with open(f"/proc/{pid}/maps") as f:
+        names = {line.rsplit("/dev/shm/", 1)[1].strip() for line in f if "/dev/shm/" in line}
+    return {n for n in names if re.fullmatch(r"fastrtps_[0-9a-f]{16}", n)}
+
+
 class SimClock:
     """Watches the graph's /ship/state from the test process, to act at a given sim time."""
 
@@ -83,10 +78,7 @@ class SimClock:
         self.ex.add_node(self.node)
 
     def wait_until(self, sim_seconds: float, timeout: float = 60.0) -> None:
-        end = time.monotonic() + timeout
-        while (not self.stamps or self.stamps[-1] < sim_seconds * 1e9) and time.monotonic() < end:
-            self.ex.spin_once(timeout_sec=0.05)
-        assert self.stamps and self.stamps[-1] >= sim_seconds * 1e9, f"the graph did not reach t={sim_seconds} s"
+        spin_until(self.ex.spin_once, lambda: self.stamps and self.stamps[-1] >= sim_seconds * 1e9, timeout, f"the graph to reach t={sim_seconds} s")
 
     def close(self) -> None:
         self.ex.shutdown()
@@ -132,14 +124,14 @@ def test_ctrl_c_mid_run_leaves_a_complete_log_and_nothing_behind(tmp_path, ros_c
         (["--scenario", "no_such_scenario"], None, "unknown scenario 'no_such_scenario'; expected one of:"),
         (["--rtf", "-1"], None, "--rtf: expected a positive real-time factor (> 0 and <= 1000), found -1.0"),
         (["--gains", "nope"], None, "unknown gain 'nope'"),
-        (["--scenario", "{path}"], "vessel: ore_carrier\nduration_s: 10\nsped: 3\n", "unknown key 'sped'"),
-        (["--scenario", "{path}"], "vessel: ore_carrier\nduration_s: ten\n", "duration_s: expected a positive duration in s"),
-        (["--scenario", "{path}"], "vessel: ferry\nduration_s: 10\n", "unknown vessel 'ferry'"),
-        (["--scenario", "{path}"], "vessel: ore_carrier\nduration_s: 10\nwaves: {kind: irregular}\n", "ore carrier of paper 1 has no waves"),
-        (["--scenario", "{path}"], "vessel: ore_carrier\nduration_s: 10\nautopilot: {bad}\n", "off_heading_limit_deg: expected an off-heading"),
-        (["--scenario", "{path}"], "vessel: cruise_ship\nduration_s: 10\nstabilizer: {bad}\n", "unknown key 'off_heading_limit_deg'; expected keys: actuators"),
-        (["--scenario", "{path}"], "vessel: ore_carrier\nduration_s: 10\ncontrollers: [autopilot, stabilizer]\n",
-         "the stabilizer has nothing to command on ore_carrier"),
+        (["--scenario", "{path}"], {**ORE_10S, "sped": 3}, "unknown key 'sped'"),
+        (["--scenario", "{path}"], {"vessel": "ore_carrier", "duration_s": "ten"}, "duration_s: expected a positive duration in s"),
+        (["--scenario", "{path}"], {"vessel": "ferry", "duration_s": 10}, "unknown vessel 'ferry'"),
+        (["--scenario", "{path}"], {**ORE_10S, "waves": {"kind": "irregular"}}, "ore carrier of paper 1 has no waves"),
+        (["--scenario", "{path}"], {**ORE_10S, "autopilot": "{bad}"}, "off_heading_limit_deg: expected an off-heading"),
+        (["--scenario", "{path}"], {"vessel": "cruise_ship", "duration_s": 10, "stabilizer": "{bad}"},
+         "unknown key 'off_heading_limit_deg'; expected keys: actuators"),
+        (["--scenario", "{path}"], {**ORE_10S, "controllers": ["autopilot", "stabilizer"]}, "the stabilizer has nothing to command on ore_carrier"),
         (["--log-dir", "/proc/no_such_place"], None, "--log-dir /proc/no_such_place: cannot create the run directory there"),
     ],
 )
@@ -150,11 +142,9 @@ def test_bad_config_is_refused_with_what_was_expected_and_found(tmp_path, args, 
     from ship_base.config import ConfigError
     from ship_bridge.bringup import arguments, plan
 
-    path = tmp_path / "bad.yaml"
     bad = tmp_path / "bad_settings.yaml"
     bad.write_text("off_heading_limit_deg: 90.0\n")  # beyond 30: refused as an autopilot setting, and not a stabilizer design
-    if body is not None:
-        path.write_text(body.replace("{bad}", str(bad)))
+    path = None if body is None else write_scenario(tmp_path, {k: str(bad) if v == "{bad}" else v for k, v in body.items()}, "bad")
     log_dir = [] if "--log-dir" in args else ["--log-dir", str(tmp_path)]
     with pytest.raises(ConfigError, match=re.escape(expected)) as info:
         plan(arguments().parse_args([*[a.format(path=path) for a in args], *log_dir]))
@@ -163,8 +153,7 @@ def test_bad_config_is_refused_with_what_was_expected_and_found(tmp_path, args, 
 
 def test_bad_config_gives_one_clear_line_and_exit_2(tmp_path):
     """The same refusal from the command line: exit 2, one line on stderr, no traceback."""
-    path = tmp_path / "bad.yaml"
-    path.write_text("vessel: ore_carrier\nduration_s: 10\nsped: 3\n")
+    path = write_scenario(tmp_path, {**ORE_10S, "sped": 3}, "bad")
     proc = subprocess.run([*BRINGUP, "--scenario", str(path), "--log-dir", str(tmp_path)], capture_output=True, text=True, timeout=60)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
@@ -193,7 +182,7 @@ def test_the_leftover_check_sees_the_segments_of_a_killed_process():
     """)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "up"
-    time.sleep(1.0)
+    spin_until(None, lambda: _mapped_segments(proc.pid) - before, 10, "the doomed process to map a shared-memory segment of its own")
     proc.kill()
     proc.wait()
     orphans = _orphan_segments(set(os.listdir("/dev/shm")) - before)
@@ -205,8 +194,9 @@ def test_the_leftover_check_sees_the_segments_of_a_killed_process():
 def test_yaml_numbers_in_exponent_form_are_numbers(tmp_path):
     from ship_sim.scenario import load_scenario
 
-    path = tmp_path / "e.yaml"
-    path.write_text("vessel: ore_carrier\nduration_s: 1e3\nsetpoints: [{time_s: 5e1, course_deg: 3E1}]\n")
+    # PyYAML reads 1e3 as a string (YAML 1.1 wants a dot in a float), so the dump writes them plain, as a user types them
+    path = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": "1e3", "setpoints": [{"time_s": "5e1", "course_deg": "3E1"}]}, "e")
+    assert "duration_s: 1e3\n" in path.read_text() and "time_s: 5e1" in path.read_text()
     s = load_scenario(path)
     assert s.duration == 1000.0 and s.setpoints[0].time == 50.0 and s.setpoints[0].course == pytest.approx(math.radians(30))
 
@@ -236,12 +226,19 @@ def test_a_killed_plant_is_reported_and_the_run_incomplete(tmp_path, ros_context
 @graph
 def test_ctrl_c_before_the_graph_starts_exits_0_with_one_line(tmp_path):
     proc = subprocess.Popen([*BRINGUP, "--log-dir", str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(0.3)  # still checking its configuration
+    # the script's first lines take SIGINT (what is caught: /proc SigCgt, bit 1); the graph is seconds of imports away
+    spin_until(None, lambda: _catches_sigint(proc.pid), 10, "bringup to catch SIGINT")
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0 and "Traceback" not in err, err
     assert "stopped by SIGINT" in out
     assert not list((tmp_path / "logs").glob("*/*.mcap"))  # a missing logs/ globs to nothing
+
+
+def _catches_sigint(pid: int) -> bool:
+    with open(f"/proc/{pid}/status") as f:
+        caught = int(next(line.split()[1] for line in f if line.startswith("SigCgt:")), 16)
+    return bool(caught >> (signal.SIGINT - 1) & 1)
 
 
 @pytest.mark.parametrize("flags, waves", [

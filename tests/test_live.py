@@ -22,6 +22,7 @@ import yaml
 
 from ship_bridge.bag import read_messages, read_raw
 from live_session import Bridge, client_context
+from scenario_files import write_scenario
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
 from ship_msgs import topics as T
@@ -288,8 +289,7 @@ def test_a_param_dump_is_a_parameters_file_a_scenario_loads(live, tmp_path):
     for node, body in dump.items():  # one file per node, as `ros2 param dump /node > node.yaml` writes them
         files.append(tmp_path / f"{node.strip('/')}.yaml")
         files[-1].write_text(yaml.safe_dump({node: body}))
-    scenario = tmp_path / "replay_the_session.yaml"
-    scenario.write_text(yaml.safe_dump({"vessel": "cruise_ship", "duration_s": 10.0, "parameters": [f.name for f in files]}))
+    scenario = write_scenario(tmp_path, {"vessel": "cruise_ship", "duration_s": 10.0, "parameters": [f.name for f in files]}, "replay_the_session")
     mapping, where = scenario_data(scenario)
     assert load(Scenario, mapping, where).parameters == tuple(str(f) for f in files)  # relative to the scenario file
     json.dumps(dump)  # plain values only

@@ -21,6 +21,7 @@ from ship_base.config import ConfigError, load
 from ship_bridge import paramfiles as PF
 from ship_msgs import params as P
 from ship_msgs import topics as T
+from scenario_files import write_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(REPO / "scripts" / "bringup.py")]
@@ -313,8 +314,7 @@ def test_bringup_refuses_an_absurd_real_time_factor_by_the_flag(tmp_path):
 
 
 def test_bringup_names_the_scenario_file_and_key_of_an_unknown_vessel(tmp_path):
-    scenario = tmp_path / "ghost.yaml"
-    scenario.write_text("vessel: no_such_ship\nduration_s: 10\n")
+    scenario = write_scenario(tmp_path, {"vessel": "no_such_ship", "duration_s": 10}, "ghost")
     line = _bringup(tmp_path, "--scenario", str(scenario))
     assert line.startswith(f"bringup: {scenario}: vessel: unknown vessel 'no_such_ship'; expected one of: cruise_ship, ore_carrier"), line
 
@@ -335,10 +335,10 @@ def test_bringup_names_the_scenario_file_and_key_of_an_unknown_vessel(tmp_path):
 def test_every_refusal_names_the_flag_or_the_file_and_key_and_leaves_no_directory(tmp_path, args, expected):
     from ship_bridge.bringup import arguments, plan
 
-    for name, body in (("gains", "gains: nope\n"), ("stabilizer", "vessel: cruise_ship\ncontrollers: [autopilot, stabilizer]\nstabilizer: nope\n"),
-                       ("autopilot", "autopilot: nope\n"), ("live_only", "")):
-        (tmp_path / f"{name}.yaml").write_text(("" if "vessel" in body else "vessel: ore_carrier\n") +
-                                               ("" if name == "live_only" else "duration_s: 10\n") + body)
+    ore = {"vessel": "ore_carrier", "duration_s": 10}
+    for name, body in (("gains", {**ore, "gains": "nope"}), ("autopilot", {**ore, "autopilot": "nope"}), ("live_only", {"vessel": "ore_carrier"}),
+                       ("stabilizer", {"vessel": "cruise_ship", "duration_s": 10, "controllers": ["autopilot", "stabilizer"], "stabilizer": "nope"})):
+        write_scenario(tmp_path, body, name)
     logs = tmp_path / "logs"
     logs.mkdir()
     with pytest.raises(ConfigError) as info:

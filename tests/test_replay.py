@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -17,6 +15,8 @@ from ship_bridge.replay import Handshake, ReplayOptions, Replayer, open_for_repl
 from ship_bridge.run import run_scenario
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from scenario_files import write_scenario
+from spin import spin_until
 
 DURATION = 30.0
 
@@ -25,17 +25,10 @@ DURATION = 30.0
 def lockstep_log(tmp_path_factory) -> Path:
     """A 30 s lockstep run with two course changes and a seeded yaw disturbance."""
     tmp = tmp_path_factory.mktemp("replay")
-    scenario = tmp / "replay_short.yaml"
-    scenario.write_text(textwrap.dedent(f"""
-        vessel: ore_carrier
-        duration_s: {DURATION}
-        seed: 11
-        initial_heading_deg: 10.0
-        setpoints:
-          - {{time_s: 0.0, course_deg: 25.0}}
-          - {{time_s: 15.0, course_deg: 5.0}}
-        yaw_disturbance: {{std_deg_s: 0.05, correlation_time_s: 10.0}}
-    """))
+    scenario = write_scenario(tmp, {
+        "vessel": "ore_carrier", "duration_s": DURATION, "seed": 11, "initial_heading_deg": 10.0,
+        "setpoints": [{"time_s": 0.0, "course_deg": 25.0}, {"time_s": 15.0, "course_deg": 5.0}],
+        "yaw_disturbance": {"std_deg_s": 0.05, "correlation_time_s": 10.0}}, "replay_short")
     s = run_scenario(scenario, log_dir=tmp / "logs", timeout=120).check().summary
     assert s["plant"]["controller_timeouts"] == {"autopilot": 0}
     return Path(s["log"])
@@ -88,18 +81,16 @@ def test_timed_replay_delivers_the_recorded_bytes_with_the_logs_clock(lockstep_l
     for topic, cls in ((T.HEADING_DEG.name, Float64), (T.CLOCK.name, Clock)):
         probe.create_subscription(cls, topic, lambda data, t=topic: got[t].append(data), 1000, raw=True)
     replayer = Replayer(lockstep_log, ReplayOptions(topics=(T.HEADING_DEG.name,), rate=100.0, wait_subscribers=1), context=ros_context)
+    recorded = {topic: [m.data for m in read_raw(lockstep_log, [topic])] for topic in got}
     ex = _spin_setup(ros_context, probe)
     try:
         result = replayer.run(ex)
-        end = time.monotonic() + 2.0
-        while len(got[T.HEADING_DEG.name]) < result.published // 2 and time.monotonic() < end:
-            ex.spin_once(timeout_sec=0.01)
+        spin_until(ex.spin_once, lambda: all(len(got[t]) >= len(recorded[t]) for t in got), 10, "every replayed message at the probe")
     finally:
         ex.shutdown()
         replayer.destroy()
         probe.destroy_node()
-    assert got[T.HEADING_DEG.name] == [m.data for m in read_raw(lockstep_log, [T.HEADING_DEG.name])]
-    assert got[T.CLOCK.name] == [m.data for m in read_raw(lockstep_log, [T.CLOCK.name])]
+    assert got == recorded
     assert result.published == (int(DURATION / 0.1) + 1) + (int(DURATION) + 1)  # /clock each step, heading at 1 Hz
 
 
