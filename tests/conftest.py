@@ -43,6 +43,34 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.ros)
 
 
+@pytest.fixture(autouse=True)
+def _a_process_makes_a_graph_test(request, monkeypatch):
+    """A test that starts a Python process (bringup, a node, a Dask worker, an interpreter for an import check) must be
+    marked ``graph``: it costs seconds, and ``-m "not graph"`` must leave it out. Unmarked, the start fails the test."""
+    if request.node.get_closest_marker("graph"):
+        return
+    import multiprocessing.util
+    import subprocess
+
+    def refused(argv) -> None:
+        program = argv if isinstance(argv, (str, bytes, os.PathLike)) else argv[0]
+        if os.path.basename(os.fsdecode(program)).startswith("python") or os.fsdecode(program) == sys.executable:
+            raise AssertionError(f"{request.node.nodeid} starts a Python process ({os.fsdecode(program)}): mark it pytest.mark.graph")
+
+    execute_child, spawnv_passfds = subprocess.Popen._execute_child, multiprocessing.util.spawnv_passfds
+
+    def checked_execute_child(self, args, *rest, **kwargs):
+        refused(args)
+        return execute_child(self, args, *rest, **kwargs)
+
+    def checked_spawnv_passfds(path, args, passfds):
+        refused(path)
+        return spawnv_passfds(path, args, passfds)
+
+    monkeypatch.setattr(subprocess.Popen, "_execute_child", checked_execute_child)
+    monkeypatch.setattr(multiprocessing.util, "spawnv_passfds", checked_spawnv_passfds)
+
+
 _MODULES = iter(range(1, 10_000))
 
 

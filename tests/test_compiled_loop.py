@@ -161,6 +161,7 @@ def _python(code: str, **env: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], env=environ, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.graph
 def test_import_survives_a_cache_directory_that_cannot_be_written():
     # NUMBA_CACHE_DIR under a file cannot be created: numba falls back to the next location (in the tree)
     r = _python("from ship_autopilot import compiled; print(compiled.CACHED)", NUMBA_CACHE_DIR="/dev/null/numba-cache")
@@ -168,6 +169,7 @@ def test_import_survives_a_cache_directory_that_cannot_be_written():
     assert r.stdout.split() == ["True"]
 
 
+@pytest.mark.graph
 def test_import_and_kernels_work_with_no_cache_location_at_all():
     # only the user-provided location is allowed, and none is given: no writable cache anywhere
     code = ("import math; from ship_autopilot import compiled; "

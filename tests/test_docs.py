@@ -13,6 +13,7 @@ REPO = Path(__file__).resolve().parents[1]
 DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
 
 
+@pytest.mark.graph
 def test_the_contract_table_in_the_docs_is_the_contracts():
     table = subprocess.run([sys.executable, str(REPO / "scripts" / "contract_table.py")], capture_output=True, text=True, check=True).stdout
     assert table.strip() and table in (REPO / "docs" / "contract.md").read_text()

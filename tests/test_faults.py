@@ -151,6 +151,7 @@ def test_bad_config_is_refused_with_what_was_expected_and_found(tmp_path, args, 
     assert "\n" not in str(info.value)
 
 
+@graph
 def test_bad_config_gives_one_clear_line_and_exit_2(tmp_path):
     """The same refusal from the command line: exit 2, one line on stderr, no traceback."""
     path = write_scenario(tmp_path, {**ORE_10S, "sped": 3}, "bad")
@@ -160,11 +161,13 @@ def test_bad_config_gives_one_clear_line_and_exit_2(tmp_path):
     assert len(lines) == 1 and "unknown key 'sped'" in lines[0], proc.stderr
 
 
+@graph
 def test_bad_flag_is_argparse_usage_and_exit_2(tmp_path):
     proc = subprocess.run([*BRINGUP, "--no-such-flag"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "unrecognized arguments: --no-such-flag" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@graph
 def test_the_leftover_check_sees_the_segments_of_a_killed_process():
     """The Ctrl-C test's shared-memory check can fail: a SIGKILLed DDS process leaves orphans it detects."""
     before = set(os.listdir("/dev/shm"))

@@ -87,6 +87,7 @@ def test_the_check_sees_lazy_upward_imports(tmp_path):
     assert len(problems) == 2 and "imports ship_bridge.bag" in problems[0] and "ship_msgs.convert" in problems[1]
 
 
+@pytest.mark.graph
 def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():
     code = textwrap.dedent("""
         import sys
@@ -99,6 +100,7 @@ def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():
     assert out == "[]"
 
 
+@pytest.mark.graph
 def test_the_autopilot_reads_the_cruise_ship_without_building_it():
     code = textwrap.dedent("""
         import sys

@@ -191,6 +191,7 @@ def test_every_controller_of_the_contract_takes_parameters_files():
     assert set(PF.CONTROLLER_PARAMETERS) == set(T.CONTROLLERS)
 
 
+@pytest.mark.graph
 def test_the_checker_imports_no_ros(tmp_path):
     path = _file(tmp_path, {"/**": {"ros__parameters": {"seed": 5, "method": "lqr"}}})
     code = ("import sys\nfrom ship_bridge.paramfiles import check_files, run_nodes\nfrom ship_sim.scenario import load_scenario\n"
@@ -296,23 +297,27 @@ def _bringup(tmp_path: Path, *args: str) -> str:
     return lines[0]
 
 
+@pytest.mark.graph
 def test_bringup_refuses_a_bad_parameters_file_before_any_node_starts(tmp_path):
     bad = _file(tmp_path, {"/autopilot": {"ros__parameters": {"gains": {"kp": -1.0, "kd_s": 600.0}}}}, "BAD.yaml")
     line = _bringup(tmp_path, "--scenario", "course_change_30", "--params", str(bad))
     assert re.fullmatch(rf"bringup: {re.escape(str(bad))}: /autopilot: gains\.kp: expected a non-negative proportional gain .*, found -1\.0", line), line
 
 
+@pytest.mark.graph
 def test_bringup_refuses_sim_time_in_a_parameters_file(tmp_path):
     bad = _file(tmp_path, {"/plant": {"ros__parameters": {"use_sim_time": True}}}, "BAD.yaml")
     line = _bringup(tmp_path, "--scenario", "course_change_30", "--params", str(bad))
     assert line.startswith(f"bringup: {bad}: /plant: use_sim_time: expected false (or no such line), found True"), line
 
 
+@pytest.mark.graph
 def test_bringup_refuses_an_absurd_real_time_factor_by_the_flag(tmp_path):
     line = _bringup(tmp_path, "--rtf", "1e300")
     assert line == "bringup: --rtf: expected a positive real-time factor (> 0 and <= 1000), found 1e+300", line
 
 
+@pytest.mark.graph
 def test_bringup_names_the_scenario_file_and_key_of_an_unknown_vessel(tmp_path):
     scenario = write_scenario(tmp_path, {"vessel": "no_such_ship", "duration_s": 10}, "ghost")
     line = _bringup(tmp_path, "--scenario", str(scenario))
