@@ -229,8 +229,9 @@ def test_a_killed_plant_is_reported_and_the_run_incomplete(tmp_path, ros_context
 @graph
 def test_ctrl_c_before_the_graph_starts_exits_0_with_one_line(tmp_path):
     proc = subprocess.Popen([*BRINGUP, "--log-dir", str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # the script's first lines take SIGINT (what is caught: /proc SigCgt, bit 1); the graph is seconds of imports away
-    spin_until(None, lambda: _catches_sigint(proc.pid), 10, "bringup to catch SIGINT")
+    # the script's first lines catch SIGINT, then SIGTERM, which Python leaves alone: caught, the script's handlers are in
+    # (/proc SigCgt); the graph is seconds of imports away
+    spin_until(None, lambda: _catches(proc.pid, signal.SIGTERM), 10, "bringup's script to catch SIGINT and SIGTERM")
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0 and "Traceback" not in err, err
@@ -238,10 +239,11 @@ def test_ctrl_c_before_the_graph_starts_exits_0_with_one_line(tmp_path):
     assert not list((tmp_path / "logs").glob("*/*.mcap"))  # a missing logs/ globs to nothing
 
 
-def _catches_sigint(pid: int) -> bool:
+def _catches(pid: int, sig: signal.Signals) -> bool:
+    """Process ``pid`` has a handler for ``sig`` (its ``SigCgt`` mask in /proc)."""
     with open(f"/proc/{pid}/status") as f:
         caught = int(next(line.split()[1] for line in f if line.startswith("SigCgt:")), 16)
-    return bool(caught >> (signal.SIGINT - 1) & 1)
+    return bool(caught >> (sig - 1) & 1)
 
 
 @pytest.mark.parametrize("flags, waves", [
