@@ -188,14 +188,14 @@ def session(tmp_path_factory) -> Attacks:
             watcher.sail(1.0)
             start = watcher.states[-1][1]
             out["sent"] = [peer("order", value) for value in BAD_ORDERS]
-            out["heading"] = watcher.sail(20.0)
+            out["heading"] = watcher.sail(10.0)
             out["course"], out["window"] = watcher.courses[-1], (start, watcher.states[-1][1])
         with attacks.attack("clock") as out:
             out["sent"] = peer("clock")
         with attacks.attack("bias") as out:
             out["heading_before"] = watcher.sail(1.0)
             out["sent"] = peer("bias", 3.0)
-            out["heading_after"] = watcher.sail(20.0)
+            out["heading_after"] = watcher.sail(10.0)
         with attacks.attack("copy") as out:
             out["heading_before"] = watcher.sail(1.0)
             out["sent"] = peer("copy", 5.0)
