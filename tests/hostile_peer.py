@@ -87,11 +87,12 @@ def paced(items, rate: float):
 
 def delivered(pub, timeout: float = 30.0) -> None:
     """Wait until every reader has acknowledged everything sent (the writer keeps its whole history, so on a loaded
-    host the burst arrives late, not lost): what a reader acknowledged is in its history, whenever it takes it."""
+    host the burst arrives late, not lost): what a reader acknowledged is in its history, whenever it takes it.
+    After ``timeout`` the peer says so on stderr and leaves: the test's exact counts then say what was lost."""
     from rclpy.duration import Duration
 
     if not pub.wait_for_all_acked(Duration(seconds=timeout)):
-        raise SystemExit(f"{pub.topic_name}: not every reader acknowledged the burst within {timeout:g} s")
+        print(f"{pub.topic_name}: not every reader acknowledged the burst within {timeout:g} s", file=sys.stderr, flush=True)
 
 
 def order(node, course: float) -> dict:
