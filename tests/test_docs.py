@@ -667,6 +667,7 @@ def _value_errors(param, text: str, refused: bool) -> list[str]:
 # --------------------------------------------------------------------------------------------
 
 
+@pytest.mark.graph
 def test_the_contract_table_in_the_docs_is_the_contracts():
     table = subprocess.run([sys.executable, str(REPO / "scripts" / "contract_table.py")], capture_output=True, text=True, check=True).stdout
     assert table.strip() and table in (REPO / "docs" / "contract.md").read_text()

@@ -180,6 +180,7 @@ def test_the_campaigns_fast_engine_imports_no_node():
     assert not {m for m in imported if any(m == n or m.startswith(n + ".") for n in nodes)}
 
 
+@pytest.mark.graph
 def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():
     code = textwrap.dedent("""
         import sys
@@ -192,6 +193,7 @@ def test_the_ore_carrier_plant_loads_no_cruise_hydrodynamics():
     assert out == "[]"
 
 
+@pytest.mark.graph
 def test_the_autopilot_reads_the_cruise_ship_without_building_it():
     code = textwrap.dedent("""
         import sys

@@ -21,6 +21,7 @@ from ship_base.config import ConfigError, load
 from ship_bridge import paramfiles as PF
 from ship_msgs import params as P
 from ship_msgs import topics as T
+from scenario_files import write_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 BRINGUP = [sys.executable, str(REPO / "scripts" / "bringup.py")]
@@ -190,6 +191,7 @@ def test_every_controller_of_the_contract_takes_parameters_files():
     assert set(PF.CONTROLLER_PARAMETERS) == set(T.CONTROLLERS)
 
 
+@pytest.mark.graph
 def test_the_checker_imports_no_ros(tmp_path):
     path = _file(tmp_path, {"/**": {"ros__parameters": {"seed": 5, "method": "lqr"}}})
     code = ("import sys\nfrom ship_bridge.paramfiles import check_files, run_nodes\nfrom ship_sim.scenario import load_scenario\n"
@@ -295,26 +297,29 @@ def _bringup(tmp_path: Path, *args: str) -> str:
     return lines[0]
 
 
+@pytest.mark.graph
 def test_bringup_refuses_a_bad_parameters_file_before_any_node_starts(tmp_path):
     bad = _file(tmp_path, {"/autopilot": {"ros__parameters": {"gains": {"kp": -1.0, "kd_s": 600.0}}}}, "BAD.yaml")
     line = _bringup(tmp_path, "--scenario", "course_change_30", "--params", str(bad))
     assert re.fullmatch(rf"bringup: {re.escape(str(bad))}: /autopilot: gains\.kp: expected a non-negative proportional gain .*, found -1\.0", line), line
 
 
+@pytest.mark.graph
 def test_bringup_refuses_sim_time_in_a_parameters_file(tmp_path):
     bad = _file(tmp_path, {"/plant": {"ros__parameters": {"use_sim_time": True}}}, "BAD.yaml")
     line = _bringup(tmp_path, "--scenario", "course_change_30", "--params", str(bad))
     assert line.startswith(f"bringup: {bad}: /plant: use_sim_time: expected false (or no such line), found True"), line
 
 
+@pytest.mark.graph
 def test_bringup_refuses_an_absurd_real_time_factor_by_the_flag(tmp_path):
     line = _bringup(tmp_path, "--rtf", "1e300")
     assert line == "bringup: --rtf: expected a positive real-time factor (> 0 and <= 1000), found 1e+300", line
 
 
+@pytest.mark.graph
 def test_bringup_names_the_scenario_file_and_key_of_an_unknown_vessel(tmp_path):
-    scenario = tmp_path / "ghost.yaml"
-    scenario.write_text("vessel: no_such_ship\nduration_s: 10\n")
+    scenario = write_scenario(tmp_path, {"vessel": "no_such_ship", "duration_s": 10}, "ghost")
     line = _bringup(tmp_path, "--scenario", str(scenario))
     assert line.startswith(f"bringup: {scenario}: vessel: unknown vessel 'no_such_ship'; expected one of: cruise_ship, ore_carrier"), line
 
@@ -335,10 +340,10 @@ def test_bringup_names_the_scenario_file_and_key_of_an_unknown_vessel(tmp_path):
 def test_every_refusal_names_the_flag_or_the_file_and_key_and_leaves_no_directory(tmp_path, args, expected):
     from ship_bridge.bringup import arguments, plan
 
-    for name, body in (("gains", "gains: nope\n"), ("stabilizer", "vessel: cruise_ship\ncontrollers: [autopilot, stabilizer]\nstabilizer: nope\n"),
-                       ("autopilot", "autopilot: nope\n"), ("live_only", "")):
-        (tmp_path / f"{name}.yaml").write_text(("" if "vessel" in body else "vessel: ore_carrier\n") +
-                                               ("" if name == "live_only" else "duration_s: 10\n") + body)
+    ore = {"vessel": "ore_carrier", "duration_s": 10}
+    for name, body in (("gains", {**ore, "gains": "nope"}), ("autopilot", {**ore, "autopilot": "nope"}), ("live_only", {"vessel": "ore_carrier"}),
+                       ("stabilizer", {"vessel": "cruise_ship", "duration_s": 10, "controllers": ["autopilot", "stabilizer"], "stabilizer": "nope"})):
+        write_scenario(tmp_path, body, name)
     logs = tmp_path / "logs"
     logs.mkdir()
     with pytest.raises(ConfigError) as info:

@@ -32,7 +32,7 @@ def constraints_met(vessel, metrics, change: float) -> dict:
     ``overshoot``: at most :data:`OVERSHOOT_RESOLUTION`; ``rise`` and ``settling``: within the
     limits of :func:`ship_autopilot.tuning.time_limits` (100 s and 240 s up to 30 deg).
     """
-    from ship_autopilot.tuning import time_limits
+    from ship_autopilot.objective import time_limits
 
     rise, settle = time_limits(vessel, np.array([change]))
     return {"overshoot": bool(metrics.overshoot <= OVERSHOOT_RESOLUTION), "rise": bool(metrics.rise_time <= rise[0]),

@@ -17,7 +17,8 @@ from ship_base.alarms import AlarmPanel, Level
 from ship_base.geodesy import Datum
 from ship_base.units import DEG, NMI
 from ship_nmea.gateway import TWO_PI, GatewayConfig
-from ship_nmea.parse import DEFAULT_TALKERS, Apb, Cause, Htc, Rejection, Result, Rmb, Xte, parse
+from ship_nmea.parse import DEFAULT_TALKERS, parse
+from ship_nmea.received import Apb, Cause, Htc, Rejection, Result, Rmb, Xte
 from ship_nmea.values import NorthReference, SteeringMode
 
 class InputCause(Enum):

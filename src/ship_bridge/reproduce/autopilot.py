@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ship_autopilot import tuning
 from ship_autopilot.closed_loop import simulate
 from ship_autopilot.metrics import step_metrics
+from ship_autopilot.objective import TuningProblem, evaluate
 from ship_autopilot.pd import load_gains
 from ship_sim.vessel import load_vessel
 
@@ -198,15 +198,15 @@ def sweep(vessel, designs: list[tuple[str, float, float]], step_deg: float, dura
 
     With ``turn_rate_deg_min`` the setpoint goes through the rate-limited course reference (T_ref 20 s, as
     ``tune_autopilot.py --turn-rate``). Per design: the largest overshoot [deg], the smallest rise and settling
-    margins to the limits of :func:`ship_autopilot.tuning.time_limits` [s], each with its course change [deg], and
+    margins to the limits of :func:`ship_autopilot.objective.time_limits` [s], each with its course change [deg], and
     the sum of J (eq. 5) over the changes.
     """
     from ship_autopilot.reference import DEG_PER_MIN, TurnRateReference
 
     changes = np.arange(5.0, 90.0 + 1e-9, step_deg)
     reference = None if turn_rate_deg_min is None else TurnRateReference(max_rate=turn_rate_deg_min * DEG_PER_MIN)
-    problem = tuning.TuningProblem(vessel, tuple(np.radians(changes)), duration=duration, reference=reference)
-    ev = tuning.evaluate(problem, np.array([d[1] for d in designs]), np.array([d[2] for d in designs]))
+    problem = TuningProblem(vessel, tuple(np.radians(changes)), duration=duration, reference=reference)
+    ev = evaluate(problem, np.array([d[1] for d in designs]), np.array([d[2] for d in designs]))
     out = {}
     for i, (label, kp, kd) in enumerate(designs):
         over, rise, settle = np.degrees(ev.overshoot[:, i]), ev.rise_limit - ev.rise_time[:, i], ev.settling_limit - ev.settling_time[:, i]
@@ -232,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", type=Path, default=Path("out/autopilot"), help="directory for the PNGs (default: out/autopilot)")
     ap.add_argument("--energy-gains", default="energy_30", help="gains file of the energy design (default: energy_30)")
     ap.add_argument("--heading-gains", default="heading_30", help="gains file of the heading-only design (default: heading_30)")
-    ap.add_argument("--duration", type=float, default=tuning.TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
+    ap.add_argument("--duration", type=float, default=TuningProblem.duration, help="step-response length in s, as in tuning (default: %(default)s)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of tables")
     ap.add_argument("--sweep", nargs="+", metavar="GAINS", type=_design,
                     help="instead: each design (a gains file's name, or KP,KD) on every course change from 5 to 90 deg, against eq. 9's limits")

@@ -13,7 +13,7 @@ from typing import Any, Callable, Mapping, Optional, Sequence
 import numpy as np
 
 from roll_stabilizer.controller import FwLqrController, step
-from roll_stabilizer.design import ALPHA, DELTA, DELTA_RATE, PHI, PSI
+from roll_stabilizer.statespace import ALPHA, DELTA, DELTA_RATE, PHI, PSI
 
 #: ``mapper(fn, items) -> [fn(item) for item in items]``: how the per-seed (per-speed) runs are carried out.
 Mapper = Callable[[Callable, Sequence[Any]], list]
