@@ -447,12 +447,14 @@ def command_errors(refs: list[Ref]) -> list[str]:
     return errors
 
 
+@pytest.mark.graph  # the scripts' parsers run in one Python process
 def test_every_command_in_the_docs_parses_against_the_real_command_line():
     refs = commands()
     assert len(refs) > 40  # the README's quick start, the ros2 lines, the reproductions, the docs' commands
     assert command_errors(refs) == []
 
 
+@pytest.mark.graph  # the scripts' parsers run in one Python process
 def test_a_wrong_command_is_found(tmp_path):
     page = tmp_path / "page.md"
     page.write_text("```bash\npython scripts/bringup.py --scenario course_change_30 --bogus 1   # no such flag\n"
