@@ -27,7 +27,7 @@ LAYERS = {"ship_base": 0, "ship_msgs": 1, "ship_nmea": 1, "ship_runtime": 2, "sh
           "roll_stabilizer": 4, "ship_bridge": 5}
 #: What only a node (or the application) may import: ROS itself, its message packages, and ship_msgs' ROS side.
 ROS = ("rclpy", "rosidl", "builtin_interfaces", "std_msgs", "sensor_msgs", "rosgraph_msgs", "diagnostic_msgs", "nav_msgs",
-       "geometry_msgs", "rcl_interfaces", "ship_msgs.convert", "ship_msgs.rosenv", "ship_msgs.cdr", "ship_runtime")
+       "geometry_msgs", "rcl_interfaces", "ship_msgs.convert", "ship_msgs.rosenv", "ship_msgs.cdr", "ship_msgs.navigation", "ship_msgs.routes", "ship_runtime")
 DOMAIN = ("ship_sim", "ship_sensors", "ship_autopilot", "roll_stabilizer")
 #: Packages with no node at all: ROS in any of their modules fails.
 ROS_FREE = ("ship_base", "ship_nmea")

@@ -19,6 +19,7 @@ from ship_bridge.nmea_io import MAX_UNSENT, NmeaSockets, Overlong, _Reader, endp
 from ship_nmea.gateway import AlertBoard, AutopilotReport, GatewayConfig, Instruments, sentences_at
 from ship_nmea.plotter_input import HeadingOrder, InputCore, LegOrder
 from test_nmea_parse import apb_fields, htc_fields, render, rmb_fields, xte_fields
+from ship_msgs import routes
 
 CFG = GatewayConfig()
 INST = Instruments(heading=30.0 * DEG, rate_of_turn=-0.2 * DEG, north=1000.0, east=-500.0, sog=7.0, cog=31.0 * DEG, stw=7.0,
@@ -345,13 +346,13 @@ def test_the_console_takes_an_nmea_order_as_a_setpoint_and_refuses_a_replay():
 def test_a_route_goes_in_joint_names_and_comes_back_only_in_their_order():
     from ship_msgs import convert as C
 
-    names, values = C.route_joints([(1.0, 2.0), (3.0, 4.0)])
+    names, values = routes.route_joints([(1.0, 2.0), (3.0, 4.0)])
     assert names == ("wp0_north", "wp0_east", "wp1_north", "wp1_east") and values == (1.0, 2.0, 3.0, 4.0)
     joints = {n: (v, math.nan) for n, v in zip(names, values)}
-    assert C.read_route_joints(joints) == [(1.0, 2.0), (3.0, 4.0)]
+    assert routes.read_route_joints(joints) == [(1.0, 2.0), (3.0, 4.0)]
     for bad in ({k: joints[k] for k in names[:2]}, dict(reversed(list(joints.items()))), {**joints, "wp0_north": (1e8, 0.0)}):
         with pytest.raises(C.InvalidMessage):
-            C.read_route_joints(bad)
+            routes.read_route_joints(bad)
 
 
 def test_bringup_refuses_a_bad_nmea_url_and_a_port_in_use_is_named(tmp_path):

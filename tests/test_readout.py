@@ -7,9 +7,9 @@ import math
 import pytest
 from rclpy.serialization import deserialize_message
 
-from ship_msgs import convert as C
 from ship_sensors.readout import CHANNELS, SensorsCore, error_variances
 from ship_sensors.suite import IDEAL, load_suite
+from ship_msgs import navigation
 
 DT_NS = 100_000_000
 JOINTS = {"yaw": (6.28, -0.001), "rudder": (0.05, 0.0), "north": (10.0, 3.0), "east": (-4.0, 4.0)}
@@ -57,12 +57,12 @@ def test_the_standard_messages_carry_the_conventions():
     from sensor_msgs.msg import Imu
 
     var = {"heading": 1e-4, "roll": 4e-6, "roll_rate": 9e-8, "rate_of_turn": 1e-8}
-    imu = deserialize_message(C.imu_bytes(5, "g/base_link_frd", math.pi / 2, 0.0, 0.01, 0.02, var), Imu)
+    imu = deserialize_message(navigation.imu_bytes(5, "g/base_link_frd", math.pi / 2, 0.0, 0.01, 0.02, var), Imu)
     assert (imu.orientation.z, imu.orientation.w) == pytest.approx((math.sqrt(0.5), math.sqrt(0.5)))  # 090: a quarter turn about z down
     assert list(imu.orientation_covariance)[::4] == [4e-6, 4e-6, 1e-4] and imu.linear_acceleration_covariance[0] == -1.0
     assert (imu.angular_velocity.x, imu.angular_velocity.z) == (0.01, 0.02)
     # east at 5 m/s: the speed's error along east, the course's across it (north), scaled by the speed
-    tw = deserialize_message(C.velocity_over_ground_bytes(5, "f", math.pi / 2, 5.0, 1e-4, 0.01), TwistWithCovarianceStamped)
+    tw = deserialize_message(navigation.velocity_over_ground_bytes(5, "f", math.pi / 2, 5.0, 1e-4, 0.01), TwistWithCovarianceStamped)
     cov = list(tw.twist.covariance)
     assert (tw.twist.twist.linear.x, tw.twist.twist.linear.y) == pytest.approx((0.0, 5.0), abs=1e-12)
     assert (cov[0], cov[7]) == pytest.approx((25 * 1e-4, 0.01)) and cov[1] == cov[6] == pytest.approx(0.0, abs=1e-15)

@@ -23,6 +23,7 @@ from ship_sim.position import Current, position_rate, step_position
 from ship_sim.route import Route
 from ship_sim.scenario import load_scenario, scenario_data
 from ship_sim.scenario import Scenario
+from ship_msgs import navigation, routes
 
 U = 7.0
 LOS = LosParams(lookahead=400.0, integral_gain=1.75, turn_rate=20 * DEG_PER_MIN, wheel_over_lag=30.0)
@@ -60,10 +61,8 @@ def test_odometry_bytes_are_the_message_rclpy_reads():
     from rclpy.serialization import deserialize_message
     from scipy.spatial.transform import Rotation
 
-    from ship_msgs import convert as C
-
     psi, phi = math.radians(200.0), math.radians(-4.0)
-    m = deserialize_message(C.odometry_bytes(12_300_000_000, "g/odom_ned", "g/base_link_frd", 10.0, -20.0, psi, phi,
+    m = deserialize_message(navigation.odometry_bytes(12_300_000_000, "g/odom_ned", "g/base_link_frd", 10.0, -20.0, psi, phi,
                                              11.8, -0.3, 0.02, 0.004), Odometry)
     assert (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id, m.child_frame_id) == (12, 300_000_000, "g/odom_ned", "g/base_link_frd")
     assert (m.pose.pose.position.x, m.pose.pose.position.y, m.pose.pose.position.z) == (10.0, -20.0, 0.0)
@@ -77,14 +76,14 @@ def test_a_route_message_is_read_in_its_frame_only():
     from ship_msgs import convert as C
 
     frames = ("odom_ned", "g1/odom_ned")
-    assert C.read_route(C.route_message([(0, 0), (100, 50)]), frames) == [(0.0, 0.0), (100.0, 50.0)]
-    assert C.read_route(C.route_message([]), frames) == []
+    assert routes.read_route(routes.route_message([(0, 0), (100, 50)]), frames) == [(0.0, 0.0), (100.0, 50.0)]
+    assert routes.read_route(routes.route_message([]), frames) == []
     with pytest.raises(C.InvalidMessage, match="frame_id must be one of 'odom_ned', 'g1/odom_ned'.*found 'map'"):
-        C.read_route(C.route_message([(0, 0), (1, 1)], frame="map"), frames)
+        routes.read_route(routes.route_message([(0, 0), (1, 1)], frame="map"), frames)
     with pytest.raises(C.InvalidMessage, match="waypoint 1 must be finite"):
-        C.read_route(C.route_message([(0, 0), (math.nan, 1)]), frames)
+        routes.read_route(routes.route_message([(0, 0), (math.nan, 1)]), frames)
     with pytest.raises(C.InvalidMessage, match="at most 1000 waypoints, found 1001"):
-        C.read_route(C.route_message([(k, 0) for k in range(1001)]), frames)
+        routes.read_route(routes.route_message([(k, 0) for k in range(1001)]), frames)
 
 
 # ---- scenario ------------------------------------------------------------------------------

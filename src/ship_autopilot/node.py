@@ -36,6 +36,7 @@ from ship_base.alarms import AlarmName, Throttle
 from ship_base.config import ConfigError
 from ship_base.units import NS
 from ship_msgs import params, rosenv
+from ship_msgs import routes
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_runtime.cpu import CpuMeter
@@ -196,7 +197,7 @@ class AutopilotNode:
 
     def _on_route(self, msg) -> None:
         try:
-            waypoints = self.conv.read_route(msg, self.route_frames)
+            waypoints = routes.read_route(msg, self.route_frames)
         except self.conv.InvalidMessage as exc:
             self._refuse_route(exc)
             return
@@ -206,7 +207,7 @@ class AutopilotNode:
         """The NMEA gateway's route (signed): the leg a chart plotter steers, taken as a route on ``/bridge/route``."""
         try:
             ns, _, joints = self.conv.parse_joint_state(data, key=self.key, topic=T.NMEA_ROUTE.name)
-            waypoints = self.conv.read_route_joints(joints)
+            waypoints = routes.read_route_joints(joints)
             if ns < self._nmea_route_ns:
                 raise self.conv.InvalidMessage(f"NMEA route stamped {ns / NS:.3f} s, before the last one taken: a replay")
         except self.conv.Unauthenticated as exc:

@@ -13,25 +13,21 @@ log lines.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Mapping, Sequence
+from typing import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState, NavSatFix, NavSatStatus
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from ship_base.units import NS
 from ship_msgs import cdr
 from ship_msgs.auth import LinkKey
-from ship_msgs.topics import BODY_FRAME, DIAGNOSTICS, MAX_JOINTS, WORLD_FRAME
+from ship_msgs.topics import BODY_FRAME, DIAGNOSTICS, MAX_JOINTS
 
 DIAGNOSTICS_TOPIC = DIAGNOSTICS.name
 
-#: Most waypoints a route may have; a longer path is refused unread.
-MAX_WAYPOINTS = 1000
-#: Largest waypoint coordinate accepted [m] (10,000 km: anything beyond is garbage, not a route).
-MAX_WAYPOINT_M = 1e7
 #: Largest course setpoint magnitude accepted [deg]; beyond it a wrap is meaningless in practice.
 MAX_COURSE_DEG = 1e6
 #: Longest quoted value in an error text [characters].
@@ -377,151 +373,3 @@ def read_diagnostics(msg: DiagnosticArray) -> list[tuple[str, int, str]]:
 def _level(status: DiagnosticStatus) -> int:
     """A status's level as an int (rclpy gives the ``byte`` field as bytes)."""
     return status.level[0] if isinstance(status.level, (bytes, bytearray)) else int(status.level)
-
-
-def odometry_bytes(ns: int, frame: str, child_frame: str, north: float, east: float, heading: float, roll: float,
-                   surge: float, sway: float, roll_rate: float, yaw_rate: float) -> bytes:
-    """``/ship/odom`` as CDR bytes: position [m] in the NED ``frame``, attitude, body velocities [m/s, rad/s].
-
-    The orientation is the body frame's in the NED frame, rotations z-y-x (heading psi, no pitch,
-    roll phi): ``q = q_z(psi) q_x(phi)`` (Fossen's unit quaternion from Euler angles, theta = 0).
-    """
-    return cdr.encode_odometry(ns, frame, child_frame, (north, east, 0.0), attitude(heading, roll), (surge, sway, 0.0),
-                               (roll_rate, 0.0, yaw_rate))
-
-
-def attitude(heading: float, roll: float) -> tuple[float, float, float, float]:
-    """The unit quaternion (x, y, z, w) of the body frame in NED: z-y-x rotations, heading psi, no pitch, roll phi,
-    ``q = q_z(psi) q_x(phi)`` (Fossen's unit quaternion from Euler angles, theta = 0)."""
-    cp, sp = math.cos(0.5 * heading), math.sin(0.5 * heading)
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    return (sr * cp, sr * sp, cr * sp, cr * cp)
-
-
-#: A covariance entry of a component that is not measured (sensor_msgs/Imu's convention for a whole field, element 0).
-NOT_MEASURED = -1.0
-
-
-def _diagonal(variances: Sequence[float]) -> list[float]:
-    n = len(variances)
-    out = [0.0] * (n * n)
-    for i, v in enumerate(variances):
-        out[i * n + i] = float(v)
-    return out
-
-
-def imu_bytes(ns: int, frame: str, heading: float, roll: float, roll_rate: float, yaw_rate: float,
-              variances: Mapping[str, float]) -> bytes:
-    """``/sensors/imu`` (REP-145, NED/FRD): attitude from the compass and the MRU, rates from the MRU and the rate sensor.
-
-    ``variances``: the error variance of each channel (``heading``, ``roll``, ``roll_rate``, ``rate_of_turn``)
-    [rad^2, rad^2/s^2]. Pitch, which the plant does not model, reads 0 with the roll's accuracy (an MRU
-    measures both alike); the linear acceleration is not measured (its covariance's element 0 is -1).
-    """
-    v = variances
-    return cdr.encode_imu(ns, frame, attitude(heading, roll), _diagonal((v["roll"], v["roll"], v["heading"])),
-                          (roll_rate, 0.0, yaw_rate), _diagonal((v["roll_rate"], v["roll_rate"], v["rate_of_turn"])),
-                          (0.0, 0.0, 0.0), [NOT_MEASURED] + [0.0] * 8)
-
-
-def nav_sat_fix_bytes(ns: int, frame: str, lat_deg: float, lon_deg: float, var_north: float, var_east: float) -> bytes:
-    """``/sensors/fix``: a GNSS fix at ``lat_deg``, ``lon_deg`` (WGS84), altitude not measured (NaN), covariance in ENU [m^2]."""
-    return cdr.encode_nav_sat_fix(ns, frame, NavSatStatus.STATUS_FIX, NavSatStatus.SERVICE_GPS, lat_deg, lon_deg, math.nan,
-                                  _diagonal((var_east, var_north, math.nan)), NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
-
-
-def velocity_over_ground_bytes(ns: int, frame: str, course: float, speed: float, var_course: float, var_speed: float) -> bytes:
-    """``/sensors/velocity_over_ground``: course [rad] and speed [m/s] over ground as (north, east) [m/s], with their covariance.
-
-    The covariance of (v_n, v_e) = speed (cos, sin) course is ``J diag(var_speed, var_course) J'`` with
-    ``J`` the derivative by (speed, course); z and the angular components are not measured (-1).
-    """
-    c, s = math.cos(course), math.sin(course)
-    jn, je = (c, -speed * s), (s, speed * c)
-    cov = [NOT_MEASURED if i == j else 0.0 for i in range(6) for j in range(6)]
-    cov[0] = jn[0] ** 2 * var_speed + jn[1] ** 2 * var_course
-    cov[7] = je[0] ** 2 * var_speed + je[1] ** 2 * var_course
-    cov[1] = cov[6] = jn[0] * je[0] * var_speed + jn[1] * je[1] * var_course
-    return cdr.encode_twist_with_covariance(ns, frame, (speed * c, speed * s, 0.0), (0.0, 0.0, 0.0), cov)
-
-
-def speed_log_bytes(ns: int, frame: str, speed: float, variance: float) -> bytes:
-    """``/sensors/speed_log``: the surge speed through the water [m/s] in the body frame; the other components not measured (-1)."""
-    cov = [NOT_MEASURED if i == j else 0.0 for i in range(6) for j in range(6)]
-    cov[0] = variance
-    return cdr.encode_twist_with_covariance(ns, frame, (speed, 0.0, 0.0), (0.0, 0.0, 0.0), cov)
-
-
-def route_message(waypoints: Sequence[Sequence[float]], frame: str = WORLD_FRAME):
-    """A ``/bridge/route`` ``nav_msgs/Path`` of (north, east) waypoints [m] (tools, tests)."""
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Path
-
-    msg = Path()
-    msg.header.frame_id = frame
-    for north, east in waypoints:
-        pose = PoseStamped()
-        pose.header.frame_id = frame
-        pose.pose.position.x, pose.pose.position.y = float(north), float(east)
-        pose.pose.orientation.w = 1.0
-        msg.poses.append(pose)
-    return msg
-
-
-def read_route(msg, frames: Sequence[str]) -> list[tuple[float, float]]:
-    """(north, east) waypoints [m] of a ``/bridge/route`` Path, validated; empty: leave track mode.
-
-    Parameters
-    ----------
-    msg : nav_msgs.msg.Path
-    frames : sequence of str
-        ``header.frame_id`` values accepted (plain ``odom_ned`` and the graph's own).
-
-    Raises
-    ------
-    InvalidMessage
-        Another frame (an ENU ``map`` path would be steered mirrored), too many waypoints, a
-        non-finite or absurd coordinate, or a waypoint's own frame differing from the path's.
-        The route's geometry (legs, turns) is track control's to check.
-    """
-    frame = msg.header.frame_id
-    if frame not in frames:
-        raise InvalidMessage(f"route frame_id must be one of {', '.join(repr(f) for f in frames)} (x north, y east, m), "
-                             f"found {short(frame)}")
-    if len(msg.poses) > MAX_WAYPOINTS:
-        raise InvalidMessage(f"route must have at most {MAX_WAYPOINTS} waypoints, found {len(msg.poses)}")
-    out = []
-    for i, pose in enumerate(msg.poses):
-        if pose.header.frame_id not in ("", frame):
-            raise InvalidMessage(f"route waypoint {i}: frame_id {short(pose.header.frame_id)} differs from the path's {short(frame)}")
-        north, east = float(pose.pose.position.x), float(pose.pose.position.y)
-        if not (math.isfinite(north) and math.isfinite(east) and abs(north) <= MAX_WAYPOINT_M and abs(east) <= MAX_WAYPOINT_M):
-            raise InvalidMessage(f"route waypoint {i} must be finite and within +/-{MAX_WAYPOINT_M:g} m, found ({north!r}, {east!r})")
-        out.append((north, east))
-    return out
-
-
-def route_joints(waypoints: Sequence[Sequence[float]]) -> tuple[tuple[str, ...], tuple[float, ...]]:
-    """The names and positions of a route as a signed JointState carries it (``/nmea/route``): ``wp<i>_north``, ``wp<i>_east`` [m]."""
-    names = tuple(f"wp{i}_{axis}" for i in range(len(waypoints)) for axis in ("north", "east"))
-    return names, tuple(float(v) for w in waypoints for v in w)
-
-
-def read_route_joints(joints: dict[str, tuple[float, float]]) -> list[tuple[float, float]]:
-    """(north, east) waypoints [m] of a route JointState's joints (:func:`route_joints`), validated.
-
-    Raises
-    ------
-    InvalidMessage
-        Names other than ``wp0_north, wp0_east, wp1_north, ...`` in that order, fewer than 2 waypoints, or a
-        coordinate beyond +/-``MAX_WAYPOINT_M``.
-    """
-    n = len(joints) // 2
-    names, _ = route_joints([(0.0, 0.0)] * n)
-    if n < 2 or tuple(joints) != names:
-        raise InvalidMessage(f"route joints must be {', '.join(route_joints([(0.0, 0.0)] * 2)[0])}, ... (2 or more waypoints), "
-                             f"found {short(list(joints))}")
-    values = [joints[name][0] for name in names]
-    if any(abs(v) > MAX_WAYPOINT_M for v in values):
-        raise InvalidMessage(f"route waypoints must be within +/-{MAX_WAYPOINT_M:g} m, found {short(values)}")
-    return list(zip(values[0::2], values[1::2]))
