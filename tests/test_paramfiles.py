@@ -221,7 +221,7 @@ def _real_nodes(context, cruise_vessel):
     """The three nodes as their main() builds them on the cruise ship's bridge scenario."""
     from roll_stabilizer.config import load_stabilizer_config
     from roll_stabilizer.node import StabilizerNode, build_core, design_for
-    from ship_autopilot.core import settings_mapping
+    from ship_autopilot.setup import settings_mapping
     from ship_autopilot.node import AutopilotNode, load_autopilot
     from ship_base.config import read_yaml, resolve
     from ship_sim.lockstep import PlantRun

@@ -38,11 +38,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Optional
 
 from ship_autopilot.heading_filter import HeadingFilter
-from ship_autopilot.pd import CourseReference, PDGains, autopilot_command, load_gains
+from ship_autopilot.pd import CourseReference, PDGains, autopilot_command
 from ship_autopilot.supervision import AutopilotConfig, Supervisor
 from ship_autopilot.track import Route, TrackAlarm, TrackError, TrackPilot, check_route
 from ship_base.alarms import AlarmName, Level
-from ship_base.config import ConfigError, load_file, resolve
 from ship_base.stamps import Timeline
 from ship_base.units import NS, wrap_to_pi
 
@@ -51,45 +50,6 @@ if TYPE_CHECKING:
 
 ENGAGE_WAIT = 1.0  # wall s a graph-started autopilot waits for the course in force before engaging (default)
 MAX_GAP = 60.0  # s of sim time between consecutive gyro states before a stamp is an outlier
-
-
-def settings_mapping(gains_name: str, config_name: str) -> dict:
-    """The run-time mapping of an autopilot: its settings file's keys, and ``gains`` as in its gains file.
-
-    A rate of turn or an acceleration limit of 0 stands for none (the file's ``null``), so that every
-    setting is a number a ``ros2 param set`` can change.
-    """
-    from ship_base.config import read_yaml
-
-    settings = read_yaml(resolve(config_name, "autopilot"))
-    gains = read_yaml(resolve(gains_name, "gains"))
-    mapping = dict(settings) if isinstance(settings, dict) else {}
-    turn = mapping.get("turn_rate") or {}
-    mapping["turn_rate"] = {"max_rate_deg_min": turn.get("max_rate_deg_min", 0.0), "time_constant_s": turn.get("time_constant_s", 20.0),
-                            "max_accel_deg_s2": turn.get("max_accel_deg_s2") or 0.0}
-    mapping["gains"] = dict(gains.get("gains", {})) if isinstance(gains, dict) else {}
-    return mapping
-
-
-def settings_from(mapping: dict) -> tuple[PDGains, AutopilotConfig]:
-    """Gains and settings of a run-time mapping (see :func:`settings_mapping`).
-
-    Raises
-    ------
-    ConfigError
-        Naming the key, the value and what was expected.
-    """
-    from ship_base.config import load
-
-    rest = {k: v for k, v in mapping.items() if k != "gains"}
-    turn = dict(rest.get("turn_rate") or {})
-    if not turn.get("max_rate_deg_min"):
-        rest["turn_rate"] = None  # 0: the setpoint is stepped, as in paper 1
-    else:
-        if not turn.get("max_accel_deg_s2"):
-            turn.pop("max_accel_deg_s2", None)
-        rest["turn_rate"] = turn
-    return load(PDGains, mapping.get("gains", {}), "gains"), load(AutopilotConfig, rest, "autopilot")
 
 
 @dataclass(frozen=True)
@@ -447,21 +407,3 @@ class AutopilotCore:
             self.panel.raise_(AlarmName.AUTOTUNE, status.detail, Level.WARN, announce=new_phase, phase=status.phase.value)
         elif status.result is not None:
             self.panel.clear(AlarmName.AUTOTUNE, status.detail)
-
-
-def load_autopilot(gains_name: str, config_name: str, steering_limit: float, sample_period: float,
-                   engage_wait: float = ENGAGE_WAIT, speed: Optional[float] = None) -> tuple[AutopilotCore, Optional[str]]:
-    """The core from the run's gains and settings; invalid gains give a core without gains and the reason.
-
-    Raises
-    ------
-    ConfigError
-        The settings file is invalid (the node cannot run without them).
-    """
-    config = load_file(AutopilotConfig, resolve(config_name, "autopilot"))
-    problem = None
-    try:
-        gains: Optional[PDGains] = load_gains(gains_name)
-    except ConfigError as exc:  # run, but hold midships and raise the alarm: the bridge must see it
-        gains, problem = None, str(exc)
-    return AutopilotCore(gains, steering_limit, config, sample_period, engage_wait, speed), problem

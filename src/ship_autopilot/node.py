@@ -28,7 +28,8 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from ship_autopilot.core import AutopilotCore, Nav, Reply, load_autopilot, settings_from, settings_mapping
+from ship_autopilot.core import AutopilotCore, Nav, Reply
+from ship_autopilot.setup import load_autopilot, settings_from, settings_mapping
 from ship_autopilot.pd import PDGains
 from ship_autopilot.reference import TurnRateReference
 from ship_autopilot.supervision import AutopilotConfig
@@ -36,7 +37,6 @@ from ship_base.alarms import AlarmName, Throttle
 from ship_base.config import ConfigError
 from ship_base.units import NS
 from ship_msgs import params, rosenv
-from ship_msgs import routes
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_runtime.cpu import CpuMeter
@@ -91,7 +91,7 @@ class AutopilotNode:
     controllers : sequence of str
         The run's controllers (who may publish the command topics; others are alarmed).
     settings : dict, optional
-        The run-time mapping (:func:`ship_autopilot.core.settings_mapping`): its settings become ROS
+        The run-time mapping (:func:`ship_autopilot.setup.settings_mapping`): its settings become ROS
         parameters (:data:`PARAMS`); None: no parameters (tests).
     measured : bool
         Read the instruments (``/sensors/measurements``, through the core's wave filter) instead of the
@@ -105,9 +105,10 @@ class AutopilotNode:
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
-        from ship_msgs import convert
+        from ship_msgs import convert, routes
 
         self.conv = convert
+        self.routes = routes
         self.core = core
         self.joint = (steering_joint,)
         self.frame = T.graph_frame(graph_id)
@@ -197,7 +198,7 @@ class AutopilotNode:
 
     def _on_route(self, msg) -> None:
         try:
-            waypoints = routes.read_route(msg, self.route_frames)
+            waypoints = self.routes.read_route(msg, self.route_frames)
         except self.conv.InvalidMessage as exc:
             self._refuse_route(exc)
             return
@@ -207,7 +208,7 @@ class AutopilotNode:
         """The NMEA gateway's route (signed): the leg a chart plotter steers, taken as a route on ``/bridge/route``."""
         try:
             ns, _, joints = self.conv.parse_joint_state(data, key=self.key, topic=T.NMEA_ROUTE.name)
-            waypoints = routes.read_route_joints(joints)
+            waypoints = self.routes.read_route_joints(joints)
             if ns < self._nmea_route_ns:
                 raise self.conv.InvalidMessage(f"NMEA route stamped {ns / NS:.3f} s, before the last one taken: a replay")
         except self.conv.Unauthenticated as exc:

@@ -32,7 +32,6 @@ from ship_base.geodesy import DEFAULT_DATUM, Datum
 from ship_base.units import NS
 from ship_bridge.nmea_io import NmeaSockets, Overlong, endpoint_arg
 from ship_msgs import rosenv
-from ship_msgs import routes
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_runtime.cpu import CpuMeter
@@ -95,9 +94,10 @@ class GatewayNode:
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
-        from ship_msgs import convert
+        from ship_msgs import convert, routes
 
         self.conv = convert
+        self.routes = routes
         self.sockets = sockets
         self.config = config
         self.info = info
@@ -216,7 +216,7 @@ class GatewayNode:
                                                                     (order.course,)))
             elif order is not None:
                 self.log.info(f"NMEA leg to {order.destination_id!r} on {math.degrees(order.bearing) % 360:.1f} deg")
-                names, values = routes.route_joints((order.origin, order.destination))
+                names, values = self.routes.route_joints((order.origin, order.destination))
                 self.pub_route.publish(self.conv.signed_joint_state(self.key, T.NMEA_ROUTE.name, self.now_ns, self.frame, names, values))
         if self.now_ns is not None:
             self._publish_alarms()

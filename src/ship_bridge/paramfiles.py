@@ -231,7 +231,7 @@ def run_nodes(scenario, mapping: Mapping[str, Any], info) -> dict[str, NodeParam
 
 def _autopilot(scenario) -> NodeParameters:
     from ship_autopilot import node
-    from ship_autopilot.core import settings_from, settings_mapping
+    from ship_autopilot.setup import settings_from, settings_mapping
 
     return NodeParameters(T.AUTOPILOT, node.PARAMS, settings_mapping(scenario.gains, scenario.autopilot), settings_from, node.INFO_PARAMS)
 

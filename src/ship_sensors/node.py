@@ -30,7 +30,6 @@ from ship_base.config import ConfigError
 from ship_base.geodesy import DEFAULT_DATUM, Datum
 from ship_msgs import rosenv
 from ship_msgs import topics as T
-from ship_msgs import navigation
 from ship_msgs.auth import LinkKey
 from ship_sensors.readout import SensorsCore
 
@@ -56,9 +55,10 @@ class SensorsNode:
         from rclpy.clock import Clock, ClockType
         from rclpy.node import Node
 
-        from ship_msgs import convert
+        from ship_msgs import convert, navigation
 
         self.conv = convert
+        self.navigation = navigation
         self.core = core
         self.key = key
         self.datum = datum
@@ -108,14 +108,14 @@ class SensorsNode:
         held, var = readout.held, self.core.variances
         attitude = [held.get(n) for n in ("heading", "roll", "roll_rate", "rate_of_turn")]
         if None not in attitude:  # from the first value of each (the sensors' latency at the start)
-            self.pub_imu.publish(navigation.imu_bytes(ns, self.frame, *attitude, var))
+            self.pub_imu.publish(self.navigation.imu_bytes(ns, self.frame, *attitude, var))
         if readout.gnss_fresh:
             lat, lon = self.datum.to_geodetic(held["north"], held["east"])
-            self.pub_fix.publish(navigation.nav_sat_fix_bytes(ns, self.frame, lat, lon, var["north"], var["east"]))
-            self.pub_velocity.publish(navigation.velocity_over_ground_bytes(ns, self.frame, held["course_over_ground"], held["speed_over_ground"],
+            self.pub_fix.publish(self.navigation.nav_sat_fix_bytes(ns, self.frame, lat, lon, var["north"], var["east"]))
+            self.pub_velocity.publish(self.navigation.velocity_over_ground_bytes(ns, self.frame, held["course_over_ground"], held["speed_over_ground"],
                                                                    var["course_over_ground"], var["speed_over_ground"]))
         if readout.log_fresh:
-            self.pub_log.publish(navigation.speed_log_bytes(ns, self.frame, held["speed_through_water"], var["speed_through_water"]))
+            self.pub_log.publish(self.navigation.speed_log_bytes(ns, self.frame, held["speed_through_water"], var["speed_through_water"]))
         due = self.panel.due(ns / 1e9)
         if due:
             self.pub_diag.publish(c.signed_diagnostics(self.key, ns, due, self.frame))

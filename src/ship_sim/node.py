@@ -23,7 +23,6 @@ from typing import Optional, Sequence
 from ship_base.alarms import AlarmName, Level, Throttle
 from ship_base.units import KNOT, NS
 from ship_msgs import params, rosenv
-from ship_msgs import navigation
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
 from ship_runtime.cpu import CpuMeter
@@ -77,9 +76,10 @@ class PlantNode:
                  measured: bool = False):
         from rclpy.node import Node
 
-        from ship_msgs import convert
+        from ship_msgs import convert, navigation
 
         self.conv = convert
+        self.navigation = navigation
         self.node = Node(T.PLANT, context=context)
         self.log = self.node.get_logger()
         self.frame = T.graph_frame(graph_id)
@@ -182,7 +182,7 @@ class PlantNode:
         self.pub_state.publish(self.conv.signed_joint_state(self.key, T.STATE.name, t_ns, self.frame, self.joint_names,
                                                             position + [obs.north, obs.east], velocity + [obs.north_dot, obs.east_dot]))
         roll, roll_rate = (0.0, 0.0) if self.i_roll is None else (position[self.i_roll], velocity[self.i_roll])
-        self.pub_odom.publish(navigation.odometry_bytes(t_ns, self.world, self.frame, obs.north, obs.east, obs.heading, roll,
+        self.pub_odom.publish(self.navigation.odometry_bytes(t_ns, self.world, self.frame, obs.north, obs.east, obs.heading, roll,
                                                        self.model.surge, obs.sway, roll_rate, obs.yaw_rate))
         if self.pub_clock.get_subscription_count():  # for outside sim-time tools only: the recorder logs /clock from the state
             self.pub_clock.publish(self.conv.cdr.encode_clock(t_ns))

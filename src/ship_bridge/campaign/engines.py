@@ -5,7 +5,7 @@ speed, sea, heading, seed, gains and design) and give the same :class:`Series` o
 
 - :data:`Engine.FAST` runs, in this process, the objects the nodes run: the plant's vessel
   (``load_vessel``, its ``step`` and ``joint_state``), the autopilot's core
-  (:func:`ship_autopilot.core.load_autopilot`) and the stabilizer's core
+  (:func:`ship_autopilot.setup.load_autopilot`) and the stabilizer's core
   (:func:`roll_stabilizer.stabilizer.build_core`, designed on the same vessel without its sea), in the
   lockstep order of :mod:`ship_sim.lockstep`: the state of step k (heading compass-wrapped, as the
   plant publishes it) goes to every controller, their contributions to one actuator add up, the
@@ -80,7 +80,7 @@ def run_fast(case: Case, workdir: Path, domain_id: Optional[int] = None) -> Seri
     """The case's closed loop without ROS (module docstring); ``domain_id`` is unused."""
     from roll_stabilizer.config import load_stabilizer_config
     from roll_stabilizer.stabilizer import build_core
-    from ship_autopilot.core import load_autopilot
+    from ship_autopilot.setup import load_autopilot
     from ship_base.config import load
     from ship_base.units import NS
     from ship_bridge.lockstep_loop import lockstep
