@@ -26,11 +26,12 @@ from pathlib import Path
 from typing import Sequence
 
 from ship_base.alarms import AlarmName, AlarmPanel, Level, Throttle
-from ship_base.config import ConfigError
 from ship_base.geodesy import DEFAULT_DATUM, Datum
 from ship_msgs import rosenv
 from ship_msgs import topics as T
 from ship_msgs.auth import LinkKey
+from ship_runtime.cpu import CpuMeter
+from ship_runtime.process import node_main
 from ship_sensors.readout import SensorsCore
 
 
@@ -69,7 +70,7 @@ class SensorsNode:
         self.panel = AlarmPanel(T.SENSORS)
         self._throttle = Throttle()
         self.foreign = self.rejected = self.states = 0
-        self.cpu = rosenv.CpuMeter()
+        self.cpu = CpuMeter()
         pub = lambda topic: rosenv.publisher(self.node, topic)  # noqa: E731
         self.pub_measurements = pub(T.MEASUREMENTS)
         self.pub_imu, self.pub_fix, self.pub_velocity, self.pub_log = pub(T.IMU), pub(T.NAV_SAT_FIX), pub(T.GNSS_VELOCITY), pub(T.SPEED_LOG)
@@ -148,21 +149,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stats", type=Path, help="write what the node saw as JSON here at exit")
     args, ros_args = parser.parse_known_args(argv)
 
-    rosenv.configure()
-    try:
-        key = rosenv.link_key()
+    def prepare(key: LinkKey):
         from ship_sim.scenario import load_run
 
         spec = load_run(args.run)
         core = build_core(spec)
-    except ConfigError as exc:
-        print(f"sensors: {exc}", file=sys.stderr)
-        return 2
-    wait_for = args.wait_for
-    if wait_for is None:
-        wait_for = [c for c in spec.scenario.controllers if c in T.MEASUREMENTS.subscribers] + [T.RECORDER]
-    rosenv.run_node(lambda: SensorsNode(core, spec.graph_id, key, wait_for), ros_args, stats=args.stats)
-    return 0
+        wait_for = args.wait_for
+        if wait_for is None:
+            wait_for = [c for c in spec.scenario.controllers if c in T.MEASUREMENTS.subscribers] + [T.RECORDER]
+        return lambda: SensorsNode(core, spec.graph_id, key, wait_for)
+
+    return node_main(T.SENSORS, prepare, ros_args, stats=args.stats)
 
 
 if __name__ == "__main__":
