@@ -1,7 +1,7 @@
 """The recorder node: every topic of the contract, as received (CDR bytes), into a rosbag2-style MCAP log.
 
 Passive, as rosbag2's recorder: it publishes nothing and nobody waits for it. The per-step writers
-keep every sample it has not acknowledged (:class:`ship_msgs.topics.Qos`), so a recorder that the
+keep every sample it has not acknowledged (:class:`ship_msgs.topic.Qos`), so a recorder that the
 host holds back falls behind and catches up, and loses nothing.
 
 Log times are sim time, read from the bytes without deserialising. A message on one of the

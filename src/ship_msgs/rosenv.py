@@ -76,7 +76,7 @@ def link_key(environ: dict[str, str] | None = None):
 
 
 def publisher(node, topic) -> Any:
-    """A publisher of contract ``topic`` (a :class:`ship_msgs.topics.Topic`) with its offered QoS."""
+    """A publisher of contract ``topic`` (a :class:`ship_msgs.topic.Topic`) with its offered QoS."""
     return node.create_publisher(topic.msg_class, topic.name, topic.qos.to_rclpy())
 
 

@@ -19,7 +19,7 @@ Lockstep (scenarios)
     that state waits for the autopilot's acknowledgement: its announcement on
     ``/autopilot/set_course`` stamped with the order's stamp (so the change applies on the same step
     in every run). The recorder is not waited for: it is passive, and the per-step writers keep every
-    sample it has not acknowledged (:class:`ship_msgs.topics.Qos`).
+    sample it has not acknowledged (:class:`ship_msgs.topic.Qos`).
 Live
     A wall timer ticks; each tick integrates one period with the latest contributions and
     publishes the new state.
