@@ -98,7 +98,7 @@ def bench_compiled(problem: TuningProblem, population: int, generations: int, ru
     t0 = time.perf_counter()
     evaluate(problem, np.array([10.0, 20.0]), np.array([400.0, 800.0]))  # first call: kernels from the disk cache, or compiled
     first_call = time.perf_counter() - t0
-    cache = compiled.cache_info()
+    cache = cache_info()
 
     def timed(flag: bool) -> tuple[float, float, tuning.TuningResult]:
         t0, c0 = time.perf_counter(), time.process_time()
@@ -148,6 +148,18 @@ def print_compiled(c: dict) -> None:
 
 METHODS = {"RCGA-paper": _rcga("paper"), "RCGA": _rcga("improved"), "DE": run_de, "CMA-ES": run_cma}
 RCGAS = ("RCGA-paper", "RCGA")
+
+
+def cache_info() -> dict[str, object]:
+    """Where the compiled kernels' machine code is cached and how this process got it.
+
+    ``{"cached": ..., "path": directory or None, "hits": n, "misses": n}``: hits count kernels loaded from the
+    disk cache, misses kernels compiled in this process (:mod:`ship_autopilot.compiled`).
+    """
+    kernels = (compiled.trajectory, compiled.course_change_metrics)
+    hits = sum(sum(k.stats.cache_hits.values()) for k in kernels)
+    misses = sum(sum(k.stats.cache_misses.values()) for k in kernels)
+    return {"cached": compiled.CACHED, "path": kernels[0].stats.cache_path if compiled.CACHED else None, "hits": hits, "misses": misses}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -436,15 +436,3 @@ def course_change_metrics(nkp, nkd, ref, shift, rate_ref, z, r_hull, delta_ref, 
         out[5, j] = 0.5 * (sum_h2[j] / count)
         out[6, j] = 1.0 if bad[j] else 0.0
     return out
-
-
-def cache_info() -> dict[str, object]:
-    """Where the kernels' machine code is cached and how this process got it (for benchmarks).
-
-    Returns ``{"cached": CACHED, "path": directory or None, "hits": n, "misses": n}``: hits count
-    kernels loaded from the disk cache, misses kernels compiled in this process.
-    """
-    kernels = (trajectory, course_change_metrics)
-    hits = sum(sum(k.stats.cache_hits.values()) for k in kernels)
-    misses = sum(sum(k.stats.cache_misses.values()) for k in kernels)
-    return {"cached": CACHED, "path": kernels[0].stats.cache_path if CACHED else None, "hits": hits, "misses": misses}
