@@ -44,7 +44,7 @@ def write_log(directory, heading, rate, north, east, north_dot, east_dot, course
     ``(t s, waypoints)`` -> the log directory."""
     from rclpy.serialization import serialize_message
 
-    from ship_msgs.convert import route_message
+    from ship_msgs.routes import route_message
 
     w = BagWriter(directory, T.LOG_CHANNELS)
     announce = lambda t, c: cdr.encode_joint_state(round(t / DT) * 100_000_000, FRAME, ("course",), (math.radians(c) % (2 * math.pi),))  # noqa: E731

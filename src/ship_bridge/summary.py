@@ -235,7 +235,8 @@ def routes_followed(log: Path, scenario, frame: str, settings, speed: float) -> 
     """
     from ship_autopilot.track import check_route
     from ship_bridge.bag import read_messages
-    from ship_msgs.convert import InvalidMessage, read_joint_state, read_route, read_route_joints
+    from ship_msgs.convert import InvalidMessage, read_joint_state
+    from ship_msgs.routes import read_route, read_route_joints
     from ship_sim.route import Route, TrackError
 
     taken: list[tuple[float, Optional[Any], str]] = []  # (time, route or None for an empty one, source)
