@@ -42,7 +42,7 @@ from ship_msgs import convert as C
 from ship_msgs import topics as T
 from ship_nmea.encode import EPOCH
 from test_nmea_parse import KINDS, _hostile, apb_fields, htc_fields, render, rmb_fields, xte_fields
-from ship_msgs import routes
+from ship_msgs.routes import read_route_joints
 
 pytestmark = pytest.mark.graph
 
@@ -369,7 +369,7 @@ def test_an_htc_of_045_from_a_client_steered_the_ship_to_045_and_the_log_says_th
 
 def test_the_plotters_apb_rmb_xte_made_the_ship_follow_the_leg(session):
     log = _log(session)
-    legs = [routes.read_route_joints(C.read_joint_state(m)[1]) for _, _, m in read_messages(log, [T.NMEA_ROUTE.name])]
+    legs = [read_route_joints(C.read_joint_state(m)[1]) for _, _, m in read_messages(log, [T.NMEA_ROUTE.name])]
     assert len(legs) == 1  # the plotter repeats the same leg: sent once
     n2, e2, _ = pymap3d.geodetic2ned(*session["w2"], 0.0, DEFAULT_DATUM.lat_deg, DEFAULT_DATUM.lon_deg, 0.0)
     assert legs[0][1] == pytest.approx((n2, e2), abs=0.5)  # the leg ends at the plotter's destination
