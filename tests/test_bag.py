@@ -285,7 +285,7 @@ def test_log_times_are_the_graphs_whatever_arrives():
     lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, 0, ["rudder"], [0.1]))
     lt.state(signed(T.STATE.name, step, ["yaw"], [0.0]))
     lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, step, ["rudder"], [0.2]))
-    lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, 500 * step, ["rudder"], [0.1]))  # signed, absurdly ahead
+    lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, 2 * step, ["rudder"], [0.1]))  # signed, ahead of the states read
     lt.signed(T.RUDDER_COMMAND.name, cdr.encode_joint_state(step, own, ["rudder"], [0.3]))  # the frame and stamp copied, no tag
     lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, step, ["rudder"], [0.3], k=LinkKey.generate()))  # another key
     lt.signed(T.RUDDER_COMMAND.name, signed(T.RUDDER_COMMAND.name, 0, ["rudder"], [0.1]))  # a replay of the first command
@@ -293,11 +293,11 @@ def test_log_times_are_the_graphs_whatever_arrives():
     lt.unstamped(T.HEADING_DEG.name, cdr.encode_float64(1.0))
     lt.stamped(T.ODOMETRY.name, cdr.encode_odometry(step, own, own, (0, 0, 0), (0, 0, 0, 1), (0, 0, 0), (0, 0, 0)))
     lt.state(signed(T.STATE.name, 3 * step, ["yaw"], [0.0]))
-    refused = [(T.REFUSED_PREFIX + T.RUDDER_COMMAND.name, step)] * 4
+    refused = [(T.REFUSED_PREFIX + T.RUDDER_COMMAND.name, step)] * 3
     assert out == [(T.STATE.name, 0), (T.CLOCK.name, 0), (T.RUDDER_COMMAND.name, 0), (T.STATE.name, step), (T.CLOCK.name, step),
-                   (T.RUDDER_COMMAND.name, step), *refused, (T.REFUSED_PREFIX + T.STATE.name, step), (T.HEADING_DEG.name, step), (T.ODOMETRY.name, step),
+                   (T.RUDDER_COMMAND.name, step), (T.RUDDER_COMMAND.name, 2 * step), *refused, (T.REFUSED_PREFIX + T.STATE.name, step), (T.HEADING_DEG.name, step), (T.ODOMETRY.name, step),
                    (T.STATE.name, 3 * step), (T.CLOCK.name, 3 * step)]
-    assert lt.refused == 5 and lt.refused_times == 0
+    assert lt.refused == 4 and lt.refused_times == 0
     out.clear()
     lt.state(signed(T.STATE.name, 2 * step, ["yaw"], [0.0]))  # a past state of the graph's own, replayed: evidence
     lt.state(signed(T.STATE.name, 4 * step, ["yaw"], [0.0]))

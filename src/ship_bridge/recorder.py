@@ -6,8 +6,10 @@ host holds back falls behind and catches up, and loses nothing.
 
 Log times are sim time, read from the bytes without deserialising. A message on one of the
 graph's signed links (:data:`ship_msgs.topics.SIGNED`) that carries the run's tag is the graph's
-own: it is logged on its channel at its own stamp, with the tag taken off (the log repeats to the
-bit from run to run, and holds no tag), and its states give the graph's time. A message on a
+own: it is logged on its channel at its own stamp, however far from the latest state (a controller
+held back answers an old state; a recorder behind on states reads commands ahead of them), with the
+tag taken off (the log repeats to the bit from run to run, and holds no tag), and its states give
+the graph's time. A message on a
 signed link without the tag (a copy, a forgery, another graph's), or an own message stamped before
 the last one of its topic (a replay), is evidence: logged as received on ``/refused<topic>`` at the
 graph's time, so no forged stamp moves the log's time or reorders it. Other stamped messages of the
@@ -140,9 +142,10 @@ class LogTimes:
         if self._hold(self.signed, topic, cdr):
             return
         own = self._own(topic, cdr)
-        # no lag bound: a controller that a loaded host held back answers a state long past, with the graph's key (its
-        # late answers went to the evidence beside two busy loops and 40 processes); a lead is a stamp no state has had
-        if own is None or own[0] > self.clock_ns + MAX_LEAD_NS:
+        # no window about the graph's time: the tag makes the stamp the graph's own, and a loaded host reorders topics
+        # (a lagging controller answers a state long past; a recorder behind on states takes commands 40 s ahead of them,
+        # which a 1 s lead bound sent to the evidence); only a replay (:meth:`_own`) is evidence
+        if own is None:
             self._evidence(topic, cdr)
             return
         ns, plain = own
