@@ -22,6 +22,7 @@ import yaml
 
 from ship_bridge.bag import read_messages, read_raw
 from live_session import Bridge, client_context
+from spin import spin_until
 from scenario_files import write_scenario
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
@@ -57,7 +58,13 @@ def foxglove_client(port: int, topics: list[str], n: int) -> dict:
         if isinstance(m, str) and json.loads(m)["op"] == "advertise":
             out["channels"].update({c["topic"]: c for c in json.loads(m)["channels"]})
 
-    with connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=10) as ws:
+    def opened():  # the view listens once every channel exists, which a loaded host makes seconds after the graph's start
+        try:
+            return connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], open_timeout=10)
+        except ConnectionRefusedError:
+            return None
+
+    with spin_until(None, opened, 30, "the Foxglove live view to listen") as ws:
         end = time.monotonic() + 10
         while not all(t in out["channels"] for t in topics) and time.monotonic() < end:
             advertised(ws.recv(timeout=5))
