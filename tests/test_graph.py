@@ -80,7 +80,9 @@ def test_replayed_sensor_messages_give_the_recorded_commands_exactly(scenario_ru
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+
+    from ship_autopilot.setup import load_autopilot
     from ship_sim.scenario import load_run
 
     log = Path(scenario_run[0]["log"])

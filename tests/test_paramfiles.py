@@ -222,7 +222,8 @@ def _real_nodes(context, cruise_vessel):
     from roll_stabilizer.config import load_stabilizer_config
     from roll_stabilizer.node import StabilizerNode, build_core, design_for
     from ship_autopilot.setup import settings_mapping
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+    from ship_autopilot.setup import load_autopilot
     from ship_base.config import read_yaml, resolve
     from ship_sim.lockstep import PlantRun
     from ship_sim.node import PlantNode

@@ -82,7 +82,8 @@ def test_bounds_are_the_settings_bounds_in_the_file_unit():
 @pytest.fixture
 def autopilot(ros_context):
     from ship_autopilot.setup import settings_mapping
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+    from ship_autopilot.setup import load_autopilot
 
     core, _ = load_autopilot("cruise_pod", "cruise", math.radians(35), 0.1, 1.0)
     ap = AutopilotNode(core, "pod", GRAPH, KEY, settings=settings_mapping("cruise_pod", "cruise"), context=ros_context)
@@ -130,7 +131,8 @@ def test_a_parameters_file_sets_the_autopilot_before_its_first_state(tmp_path):
     from rclpy.parameter import Parameter
 
     from ship_autopilot.setup import settings_mapping
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+    from ship_autopilot.setup import load_autopilot
 
     ctx = _context_with_file(tmp_path, {"/autopilot": {"ros__parameters": {"gains": {"kp": 4}, "graph_id": "gother", "use_sim_time": False}}})
     try:
@@ -149,7 +151,8 @@ def test_a_parameters_file_with_a_bad_value_stops_the_node_with_the_reason(tmp_p
     import rclpy
 
     from ship_autopilot.setup import settings_mapping
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+    from ship_autopilot.setup import load_autopilot
 
     ctx = _context_with_file(tmp_path, {"/autopilot": {"ros__parameters": {"off_heading_limit_deg": 50.0}}})
     try:

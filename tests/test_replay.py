@@ -45,7 +45,8 @@ def _spin_setup(ros_context, *nodes):
 
 def test_fresh_autopilot_reproduces_the_recorded_commands_byte_for_byte(lockstep_log, ros_context):
     """Tolerance zero: the autopilot sees the very bytes it saw in the run, so its answers must be the same bytes."""
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+    from ship_autopilot.setup import load_autopilot
     from ship_sim.scenario import load_run
 
     core, _ = load_autopilot("default", "default", math.radians(35), 0.1)

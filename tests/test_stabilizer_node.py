@@ -154,7 +154,9 @@ def test_replay_into_fresh_stabilizer_and_autopilot_gives_the_recorded_commands(
     """Tolerance zero, as for the autopilot alone: same inputs, same arithmetic, same bytes."""
     from rclpy.executors import SingleThreadedExecutor
 
-    from ship_autopilot.node import AutopilotNode, load_autopilot
+    from ship_autopilot.node import AutopilotNode
+
+    from ship_autopilot.setup import load_autopilot
     from ship_sim.scenario import load_run
 
     vessel, controller, model = cruise

@@ -228,6 +228,7 @@ def identify_and_tune(record: ManoeuvreRecord, known, settings: AutotuneSettings
     """
     from ship_autopilot import tuning
     from ship_autopilot.identify import FitLimits, IdentificationRefused, identify_nomoto
+    from ship_autopilot.objective import TuningProblem
     from ship_sim.ore_carrier import OreCarrier
     from ship_sim.yaw_disturbance import YawDisturbance
 
@@ -237,7 +238,7 @@ def identify_and_tune(record: ManoeuvreRecord, known, settings: AutotuneSettings
     disturbance = measured_disturbance(record, fit.model)
     disturbed = disturbance.std >= settings.disturbance_floor and disturbance.std > 0.0
     realised = YawDisturbance(std=disturbance.std, correlation_time=disturbance.correlation_time).realise(settings.seed) if disturbed else None
-    problem = tuning.TuningProblem(OreCarrier(params=params, disturbance=realised), tuple(settings.course_changes), time_margin=settings.time_margin)
+    problem = TuningProblem(OreCarrier(params=params, disturbance=realised), tuple(settings.course_changes), time_margin=settings.time_margin)
     if progress.cancel.is_set():
         raise Cancelled()
     progress.phase = Phase.TUNING
