@@ -1,12 +1,16 @@
-"""One graph per ROS domain: bringup's claim, decided by the graph's own discovery before any node starts."""
+"""One graph per ROS domain: bringup's claim, decided before any node starts by the host's lock, and by the graph's own
+discovery where discovery reaches past this host."""
 
 from __future__ import annotations
 
+import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+from ship_bridge.claim import Claim, HostLock, discovery_stays_on_host
 from ship_bridge.run import BRINGUP
 from ship_msgs.graph import CLAIM_PREFIX, claim_name, claims_before, parse_claim
 from scenario_files import write_scenario
@@ -46,12 +50,59 @@ def test_a_name_that_is_no_claim_is_refused_as_ones_own():
         claims_before("plant", [])
 
 
+def test_the_hosts_lock_on_a_domain_is_held_once_names_its_holder_and_is_free_once_released(tmp_path):
+    first = HostLock("7", tmp_path)
+    second = HostLock("7", tmp_path)  # another open file description: refused as another process's would be
+    assert first.held and not second.held and second.holder == str(os.getpid())
+    assert HostLock("8", tmp_path).held  # another domain, another lock
+    first.release()
+    third = HostLock("7", tmp_path)
+    assert third.held
+    third.release()
+
+
+def test_discovery_stays_on_this_host_only_with_the_localhost_range_and_nothing_that_widens_it():
+    assert discovery_stays_on_host({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    for env in ({}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},
+                {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "192.168.0.7"},
+                {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_DEFAULT_PROFILES_FILE": "/etc/dds.xml"}):
+        assert not discovery_stays_on_host(env), env
+
+
+def test_a_claim_refused_by_the_lock_says_so_at_once_and_makes_no_node(tmp_path):
+    held = HostLock("5", tmp_path)
+    claim = Claim(environ={"ROS_DOMAIN_ID": "5", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}, lock_dir=tmp_path)
+    try:
+        reason = claim.result()  # no discovery window, even with the range widened: the lock is certain
+        assert not claim._thread.is_alive()
+        assert reason.startswith("ROS_DOMAIN_ID 5 is taken by another ship-bridge graph")
+        assert f"bringup pid {os.getpid()} of this host" in reason and "ROS_DOMAIN_ID=6" in reason, reason
+    finally:
+        claim.release()
+        held.release()
+
+
 @pytest.mark.graph
-def test_of_two_bringups_started_at_the_same_moment_exactly_one_runs(tmp_path):
-    """Both claim at once; the younger sees the older in its first look and gives way with exit 2, before any node."""
-    scenario = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 20, "setpoints": [{"time_s": 0, "course_deg": 10}]}, "short")
+def test_a_sigkilled_holder_leaves_the_lock_free(tmp_path):
+    code = (f"import sys, time; from ship_bridge.claim import HostLock; lock = HostLock('3', {str(tmp_path)!r}); "
+            "print(lock.held, flush=True); time.sleep(60)")
+    holder = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "True"
+        assert not HostLock("3", tmp_path).held
+    finally:
+        holder.kill()
+        holder.wait()
+    assert HostLock("3", tmp_path).held  # the kernel released it with the process: no stale lock
+
+
+def _two_at_once(tmp_path: Path, envs: list[dict]) -> str:
+    """Two bringups of one short scenario started at the same moment: exactly one runs, the other exits 2 before any
+    node, naming a free domain, and leaves no log."""
+    scenario = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 5, "setpoints": [{"time_s": 0, "course_deg": 10}]}, "short")
     procs = [subprocess.Popen([*BRINGUP, "--scenario", str(scenario), "--log-dir", str(tmp_path / f"logs{i}")],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(2)]
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, **env})
+             for i, env in enumerate(envs)]
     results = [(p.wait(timeout=120), *p.communicate()) for p in procs]
     codes = sorted(code for code, _, _ in results)
     assert codes == [0, 2], [(c, err[-1500:]) for c, _, err in results]
@@ -59,3 +110,23 @@ def test_of_two_bringups_started_at_the_same_moment_exactly_one_runs(tmp_path):
     assert "is taken by another ship-bridge graph" in refused and "Traceback" not in refused, refused
     runs = [list(Path(tmp_path / f"logs{i}").glob("*/*.mcap")) for i in range(2)]
     assert sorted(len(r) for r in runs) == [0, 1]  # the refused one left no log
+    return refused
+
+
+@pytest.mark.graph
+def test_of_two_bringups_started_at_the_same_moment_exactly_one_runs(tmp_path):
+    """The default: discovery on this host only, and the host's lock decides."""
+    refused = _two_at_once(tmp_path, [{}, {}])
+    assert "by its lock" in refused, refused
+
+
+@pytest.mark.graph
+def test_where_discovery_reaches_past_the_host_the_graphs_own_discovery_decides(tmp_path):
+    """Each bringup with a temporary directory of its own (no lock can see the other) and a static peer (discovery
+    reaches past the lock's host): after the window, the older claim runs."""
+    envs = []
+    for i in range(2):
+        (tmp_path / f"tmp{i}").mkdir()
+        envs.append({"TMPDIR": str(tmp_path / f"tmp{i}"), "ROS_STATIC_PEERS": "127.0.0.1"})
+    refused = _two_at_once(tmp_path, envs)
+    assert "is older than this one's" in refused, refused

@@ -97,8 +97,16 @@ def live(tmp_path_factory):
         bridge = Bridge(context, RTF)
         bridge.until(lambda: bridge.t > 1.0, 60, "the graph's first second")
         # the graph's introspection from outside: which topics each node subscribes to (ros2 node info)
-        out["subscribed"] = {n: {t for t, _ in bridge.node.get_subscriber_names_and_types_by_node(n, "/")}
-                             for n in (T.AUTOPILOT, T.SENSORS)}
+        # (discovery of a remote node's endpoints lags its first messages on a loaded host: wait for the node and for
+        # the subscription it must have; one it must not have would have been made with it, at the node's start)
+        def subscribed(node: str) -> set:
+            if node not in bridge.node.get_node_names():
+                return set()
+            return {t for t, _ in bridge.node.get_subscriber_names_and_types_by_node(node, "/")}
+
+        bridge.until(lambda: T.MEASUREMENTS.name in subscribed(T.AUTOPILOT) and T.STATE.name in subscribed(T.SENSORS),
+                     30, "the autopilot's and the sensors node's subscriptions to be discovered")
+        out["subscribed"] = {n: subscribed(n) for n in (T.AUTOPILOT, T.SENSORS)}
         out["foxglove"] = foxglove_client(port, [T.STATE.name, T.HEADING_DEG.name], 5)
         proc = subprocess.run([*PEER, "order", str(ORDER)], capture_output=True, text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr[-2000:]

@@ -43,6 +43,9 @@ def spin(executor, done=lambda: False, period: float = 0.05, drain: Callable[[],
 
     The process's own handlers set a flag that the loop checks every ``period`` seconds (module
     docstring). Call after ``rclpy.init`` (which installs rclpy's handlers; these replace them).
+    Each turn of the loop hands the executor a whole ``period`` (``spin_until_future_complete`` of a future never
+    done): ``spin_once`` returned to Python after each message, and the recorder's backlog at the end of a lockstep run
+    took half a second longer that way (1.57 s against 1.09 s after 500 s of the ore carrier).
 
     With ``drain`` (a count of messages handled) the spin goes on after a signal until ``quiet``
     wall seconds pass without a new message, ``drain_max`` at most: a recorder that a loaded host
@@ -53,14 +56,17 @@ def spin(executor, done=lambda: False, period: float = 0.05, drain: Callable[[],
     def handler(signum, frame):
         caught.append(signal.Signals(signum).name)
 
+    from rclpy.task import Future
+
+    never = Future()
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         while not caught and not done():
-            executor.spin_once(timeout_sec=period)
+            executor.spin_until_future_complete(never, timeout_sec=period)
         if caught and drain is not None:
             end, last, seen = time.monotonic() + drain_max, time.monotonic(), drain()
             while time.monotonic() < min(end, last + quiet):
-                executor.spin_once(timeout_sec=period)
+                executor.spin_until_future_complete(never, timeout_sec=period)
                 handled = drain()
                 if handled != seen:
                     seen, last = handled, time.monotonic()
