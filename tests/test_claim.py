@@ -62,7 +62,10 @@ def test_the_hosts_lock_on_a_domain_is_held_once_names_its_holder_and_is_free_on
 
 
 def test_discovery_stays_on_this_host_only_with_the_localhost_range_and_nothing_that_widens_it():
+    from ship_msgs.rosenv import configure
+
     assert discovery_stays_on_host({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    assert discovery_stays_on_host(configure({}))  # the project's own environment, its heartbeat profile included
     for env in ({}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},
                 {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_STATIC_PEERS": "192.168.0.7"},
                 {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_DEFAULT_PROFILES_FILE": "/etc/dds.xml"}):

@@ -20,13 +20,15 @@ from typing import Mapping, Optional
 
 from ship_msgs import rosenv
 
-#: Variables that take discovery beyond this host (or past the range variable): a lock file cannot see such peers.
-WIDENING = ("ROS_STATIC_PEERS", "ROS_DISCOVERY_SERVER", "FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+#: Variables that take discovery beyond this host (or past the range variable): a lock file cannot see such peers. A
+#: Fast DDS profile may too, unless it is the project's own (:data:`ship_msgs.rosenv.DDS_PROFILE`: a heartbeat period).
+WIDENING = ("ROS_STATIC_PEERS", "ROS_DISCOVERY_SERVER", *rosenv.PROFILE_VARIABLES)
 
 
 def discovery_stays_on_host(environ: Mapping[str, str]) -> bool:
     """True if DDS discovery of ``environ`` reaches only this host: the range LOCALHOST and nothing that widens it."""
-    return environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "") == "LOCALHOST" and not any(environ.get(v) for v in WIDENING)
+    return environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "") == "LOCALHOST" and not any(
+        environ.get(v) not in (None, "", str(rosenv.DDS_PROFILE)) for v in WIDENING)
 
 
 class HostLock:

@@ -18,6 +18,11 @@ from typing import Any, Callable, Sequence
 #: Where run directories go unless told otherwise (relative to the working directory, like ``ros2 bag record``).
 DEFAULT_LOG_DIR = Path("logs")
 
+#: The project's Fast DDS profile: the writers' heartbeat period (the file says why).
+DDS_PROFILE = Path(__file__).with_name("fastdds_profile.xml")
+#: The variables Fast DDS reads a profile file from (2.x: the first; the second is the newer name, for a user's own).
+PROFILE_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
 
 #: ROS domains whose DDS ports stay below Linux's ephemeral port range (32768-60999): 0-101. In a higher domain
 #: a participant's port can be taken by some other socket, and then it is not discovered (measured here: a
@@ -51,6 +56,8 @@ def configure(environ: dict[str, str] | None = None) -> dict[str, str]:
     Path(env["ROS_LOG_DIR"]).mkdir(parents=True, exist_ok=True)
     # Closed door by default: no traffic leaves this host unless the user widens the range.
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if not any(env.get(v) for v in PROFILE_VARIABLES):  # a profile of the user's own is theirs to tune
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(DDS_PROFILE)
     return env
 
 
