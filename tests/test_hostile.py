@@ -1,10 +1,9 @@
 """A hostile or careless host: every class of attack run by outside processes against one live graph.
 
 One live ore-carrier graph (``--restart``, 10x real time) takes, in order: a user's one-shot order,
-a fuzz of 10,000 setpoints and 20,000 malformed commands, absurd one-shot orders, bad ``/clock``
-messages, a rudder bias on the stabilizer's topic, copies of the graph's frame_id and stamps on every
-command topic and on ``/ship/state``, states of another graph and a forged one, a flood of 10,000
-setpoints, a second bringup on the same domain, the autopilot killed, the recorder killed. The outside
+a fuzz of 10,000 setpoints and 20,000 malformed commands, states of another graph and a forged one, absurd
+one-shot orders, bad ``/clock`` messages, a rudder bias on the stabilizer's topic, copies of the graph's frame_id
+and stamps on every command topic and on ``/ship/state``, a flood of 10,000 setpoints, a second bringup on the same domain, the autopilot killed, the recorder killed. The outside
 processes are plain rclpy (``tests/hostile_peer.py``). Each test below asserts one attack, from what the
 session saw and from the MCAP log, the summary and ``/diagnostics`` of that one run: a refused message is
 told apart in the log by what its attack sends. One graph takes them all (a bringup per attack would cost
@@ -34,6 +33,8 @@ from live_session import client_context
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
 from ship_msgs import topics as T
+from ship_msgs.auth import words_to_bytes
+from ship_msgs.cdr import CdrError, decode_tagged_joint_state
 from spin import spin_until
 
 pytestmark = pytest.mark.graph
@@ -77,25 +78,33 @@ class Watcher:
         self.states: list[tuple[float, int, float]] = []  # (wall s, stamp ns, heading rad)
         self.courses: list[float] = []
         self.commands: list[float] = []  # wall times of the graph's rudder commands
+        self.alarms: dict[str, int] = {}  # the latest level announced of each alarm
         for topic, callback, qos in ((T.STATE, self._on_state, 100), (T.SET_COURSE, self._on_course, T.SET_COURSE.qos.subscriber()),
                                      (T.RUDDER_COMMAND, self._on_command, 100)):
             self.node.create_subscription(topic.msg_class, topic.name, callback, qos, raw=True)
+        self.node.create_subscription(T.DIAGNOSTICS.msg_class, T.DIAGNOSTICS.name, self._on_diagnostics, T.DIAGNOSTICS.qos.subscriber())
         self.ex = SingleThreadedExecutor(context=ros_context)
         self.ex.add_node(self.node)
 
     def _on_state(self, data: bytes) -> None:
+        # The watcher has no key (bringup hands it to its children only): it takes a state as the graph's if it carries a
+        # tag's words, which no attack here sends on /ship/state. (Once it took a copy's forged state, 60 deg off, as
+        # the heading it ended a sail on.)
         try:
-            stamp, frame, joints = C.parse_joint_state(data)
-        except C.InvalidMessage:
+            sec, nanosec, _, names, position, _, _, effort = decode_tagged_joint_state(data)
+        except CdrError:
             return
-        if not frame.startswith("gintruder") and "yaw" in joints:
-            self.states.append((time.monotonic(), stamp, joints["yaw"][0]))
+        if words_to_bytes(effort) is not None and "yaw" in names and len(position) == len(names):
+            self.states.append((time.monotonic(), sec * 10**9 + nanosec, position[names.index("yaw")]))
 
     def _on_course(self, data: bytes) -> None:
         try:
             self.courses.append(math.degrees(C.parse_joint_state(data, ("course",))[2]["course"][0]) % 360.0)
         except C.InvalidMessage:
             pass
+
+    def _on_diagnostics(self, msg) -> None:
+        self.alarms.update((name, level) for name, level, _ in C.read_diagnostics(msg))
 
     def _on_command(self, data: bytes) -> None:
         try:
@@ -185,6 +194,11 @@ def session(tmp_path_factory) -> Attacks:
             watcher.until(settled, 30, f"the last good course (010) to be steered (heading {watcher.heading_deg():.1f}, "
                                        f"last announced {watcher.courses[-3:]})")
             out["course"], out["heading"] = watcher.courses[-1], watcher.heading_deg()
+        # the two attacks with foreign states (this one and the copy) far apart: each must raise the autopilot's
+        # foreign_input alarm anew, not find it still up from the other (it clears 10 s after the last)
+        with attacks.attack("states") as out:
+            watcher.until(lambda: watcher.alarms.get("autopilot/foreign_input", 0) == 0, 60, "the foreign_input alarm to be clear")
+            out["sent"] = peer("states")
         with attacks.attack("bad_orders") as out:  # ros2 topic pub --once of absurd courses
             watcher.sail(1.0)
             start = watcher.states[-1][1]
@@ -198,11 +212,10 @@ def session(tmp_path_factory) -> Attacks:
             out["sent"] = peer("bias", 3.0)
             out["heading_after"] = watcher.sail(10.0)
         with attacks.attack("copy") as out:
+            watcher.until(lambda: watcher.alarms.get("autopilot/foreign_input", 0) == 0, 60, "the foreign_input alarm to be clear")
             out["heading_before"] = watcher.sail(1.0)
             out["sent"] = peer("copy", 5.0)
             out["heading_after"] = watcher.sail(20.0)
-        with attacks.attack("states") as out:
-            out["sent"] = peer("states")
         with attacks.attack("flood") as out:
             pids = graph.children()
             rss = lambda: {r: int(next(x.split()[1] for x in open(f"/proc/{p}/status") if x.startswith("VmRSS"))) for r, p in pids.items()}  # noqa: E731
