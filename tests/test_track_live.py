@@ -39,13 +39,18 @@ LIMIT = 150.0  # m: config/autopilot/default.yaml's track_limits (the default)
 def track(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("track")
     graph = LiveGraph(log_dir=tmp / "logs", vessel="ore_carrier", rtf=RTF, extra=["--sensors", "ideal"]).start()  # the true state
+    # the route's publisher starts with the graph: like ros2 topic pub -w 2 it waits for its two readers (the autopilot,
+    # the recorder), so the route goes in as the graph connects (started once the graph sailed, on a host loaded by two
+    # other test workers its start and discovery took 10 s of wall time, 250 s of sim: the ship was past the first leg)
+    route = subprocess.Popen([*PEER, "route", T.WORLD_FRAME, *(f"{n},{e}" for n, e in WAYPOINTS)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
     out: dict = {}
     with client_context(graph) as context:
         bridge = Bridge(context, RTF)
-        bridge.until(lambda: bridge.t > 1.0, 60, "the graph's first second")
-        proc = subprocess.run([*PEER, "route", T.WORLD_FRAME, *(f"{n},{e}" for n, e in WAYPOINTS)], capture_output=True, text=True, timeout=60)
-        assert proc.returncode == 0, proc.stderr[-2000:]
+        _, err = route.communicate(timeout=120)
+        assert route.returncode == 0, err[-2000:]
         bridge.sail(1.0)  # the sim time the route went in (the client did not spin while the peer ran)
+        out["route_at"] = bridge.t
         bridge.sail(DRIFT_AT - bridge.t)
         ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
         assert ok, reason
@@ -90,6 +95,7 @@ def _leg2_at(track) -> float:
 
 
 def test_the_route_sent_once_is_taken_and_its_legs_announced(track):
+    assert track["route_at"] < 60.0, f"the route went in only at t = {track['route_at']:.0f} s, once the ship had sailed on"
     courses = [math.degrees(m.position[0]) for _, _, m in read_messages(_log(track), [T.SET_COURSE.name])]
     assert courses[-2:] == [pytest.approx(0.0), pytest.approx(LEG2)]  # the first leg's course, then the second's at wheel-over
     summary = track["result"].check().summary
