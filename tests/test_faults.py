@@ -118,6 +118,43 @@ def test_ctrl_c_mid_run_leaves_a_complete_log_and_nothing_behind(tmp_path, ros_c
     assert abs(stats.message_end_time * 1e-9 - sim_end) < 1.0
 
 
+def _gone(pid: int) -> bool:
+    try:
+        return open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+@graph
+def test_a_sigkilled_bringup_takes_its_nodes_with_it(tmp_path, ros_context):
+    """Expected: bringup killed by SIGKILL (no handler runs): Linux ends every node, which asked for it at its start."""
+    graph = subprocess.Popen([*BRINGUP, "--scenario", "course_sequence", "--log-dir", str(tmp_path / "logs")],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    clock = SimClock(ros_context)
+    try:
+        clock.wait_until(10.0)
+        pids = children_of(graph.pid)
+        graph.kill()
+        graph.wait(timeout=10)
+        spin_until(None, lambda: all(_gone(p) for p in pids.values()), 20, f"the nodes {sorted(pids)} to end with bringup")
+    finally:
+        clock.close()
+        for pid in pids.values() if "pids" in locals() else ():
+            if not _gone(pid):
+                os.kill(pid, signal.SIGKILL)
+    assert len(pids) == 3
+
+
+@graph
+def test_a_node_whose_bringup_has_ended_does_not_start():
+    """The death signal is asked for after the fork: a bringup that ended before is caught by its pid."""
+    code = "from ship_runtime.process import die_with_parent; die_with_parent(); print('started')"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "SHIP_BRIDGE_PARENT": "1"})  # not this interpreter's parent
+    assert proc.returncode == 1 and "started" not in proc.stdout, (proc.stdout, proc.stderr)
+    assert proc.stderr.strip() == "bringup (pid 1) ended before this node started"
+
+
 @pytest.mark.parametrize(
     "args, body, expected",
     [

@@ -20,7 +20,7 @@ import pytest
 
 from live_session import Bridge, client_context
 from ship_autopilot.track import Route, cross_track
-from ship_bridge.bag import read_messages
+from ship_bridge.bag import read_messages, read_raw
 from ship_bridge.run import LiveGraph
 from ship_msgs import convert as C
 from ship_msgs import topics as T
@@ -50,7 +50,6 @@ def track(tmp_path_factory):
         _, err = route.communicate(timeout=120)
         assert route.returncode == 0, err[-2000:]
         bridge.sail(1.0)  # the sim time the route went in (the client did not spin while the peer ran)
-        out["route_at"] = bridge.t
         bridge.sail(DRIFT_AT - bridge.t)
         ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
         assert ok, reason
@@ -95,7 +94,10 @@ def _leg2_at(track) -> float:
 
 
 def test_the_route_sent_once_is_taken_and_its_legs_announced(track):
-    assert track["route_at"] < 60.0, f"the route went in only at t = {track['route_at']:.0f} s, once the ship had sailed on"
+    (route_at,) = [m.log_time * 1e-9 for m in read_raw(_log(track), [T.ROUTE.name])]
+    # before the first leg's wheel-over (near 90 s if the route came at 0; measured: 0 to 54 s on a host loaded by two
+    # other test workers), or the tests below see a ship that sailed past the first leg
+    assert route_at < 80.0, f"the route went in only at t = {route_at:.0f} s, once the ship had sailed on"
     courses = [math.degrees(m.position[0]) for _, _, m in read_messages(_log(track), [T.SET_COURSE.name])]
     assert courses[-2:] == [pytest.approx(0.0), pytest.approx(LEG2)]  # the first leg's course, then the second's at wheel-over
     summary = track["result"].check().summary

@@ -1,12 +1,12 @@
 """Bringup's process supervisor: each node its own process, watched, restarted when the run allows it, stopped in order.
 
-A child gets SIGTERM from Linux if bringup itself is killed (``PR_SET_PDEATHSIG``), so no node outlives it. The
-node each role runs is a module imported here (:data:`NODE_MODULES`), started as ``python -m`` that module.
+A child gets SIGTERM from Linux if bringup itself is killed (``PR_SET_PDEATHSIG``, asked by the child:
+:func:`ship_runtime.process.die_with_parent`), so no node outlives it. The node each role runs is a module imported here (:data:`NODE_MODULES`), started as ``python -m`` that module.
 """
 
 from __future__ import annotations
 
-import ctypes
+import os
 import signal
 import subprocess
 import sys
@@ -22,6 +22,7 @@ import ship_sensors.node
 import ship_sim.node
 from ship_bridge import nmea_gateway, recorder
 from ship_msgs import topics as T
+from ship_runtime.process import PARENT_ENV
 
 STOP_TIMEOUT = 5.0  # wall s a child gets to exit after SIGINT before SIGKILL
 
@@ -29,14 +30,6 @@ STOP_TIMEOUT = 5.0  # wall s a child gets to exit after SIGINT before SIGKILL
 #: :data:`ship_msgs.topics.CONTROLLERS`, its node here).
 NODE_MODULES: dict[str, ModuleType] = {T.PLANT: ship_sim.node, T.AUTOPILOT: ship_autopilot.node, T.STABILIZER: roll_stabilizer.node,
                                        T.RECORDER: recorder, T.NMEA: nmea_gateway, T.SENSORS: ship_sensors.node}
-
-
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    """Ask Linux to SIGTERM the child if bringup itself is killed, so no node outlives it."""
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:
-        pass
 
 
 @dataclass
@@ -59,7 +52,7 @@ def start(role: str, args: Sequence[str], env: dict[str, str], ros_args: Sequenc
     """Start ``python -m <the role's node module> args [--ros-args ros_args]`` in its own session (Ctrl-C reaches bringup
     only)."""
     cmd = [sys.executable, "-m", NODE_MODULES[role].__name__, *args, *(["--ros-args", *ros_args] if ros_args else [])]
-    proc = subprocess.Popen(cmd, env=env, start_new_session=True, preexec_fn=_die_with_parent if sys.platform == "linux" else None)
+    proc = subprocess.Popen(cmd, env={**env, PARENT_ENV: str(os.getpid())}, start_new_session=True)
     return Child(role, tuple(args), proc, tuple(ros_args))
 
 

@@ -25,6 +25,30 @@ GATE_ENV = "SHIP_BRIDGE_GATE"
 #: Exit code of a node that cannot start (bad configuration): bringup reports it and stops the graph.
 STARTUP_FAILURE = 2
 
+#: The environment variable with bringup's pid, for :func:`die_with_parent`.
+PARENT_ENV = "SHIP_BRIDGE_PARENT"
+
+
+def die_with_parent(environ: dict[str, str] | None = None) -> None:
+    """Ask Linux to SIGTERM this process when bringup (pid :data:`PARENT_ENV`) ends, SIGKILL included, so no node
+    outlives it (``PR_SET_PDEATHSIG``); exit at once if bringup ended before the request took hold.
+
+    Asked by the child itself, first thing in :func:`node_main`: asked between fork and exec (``preexec_fn``) it ran
+    Python in the child of a process with threads (bringup's domain claim), and the child once printed ``Exception
+    ignored ... release unlocked lock``.
+    """
+    parent = (os.environ if environ is None else environ).get(PARENT_ENV, "")
+    if not parent.isdigit() or sys.platform != "linux":
+        return
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        return
+    if os.getppid() != int(parent):
+        sys.exit(f"bringup (pid {parent}) ended before this node started")
+
 
 def wait_at_gate(environ: dict[str, str] | None = None, poll: float = 0.02) -> bool:
     """Wait until bringup's gate (:data:`GATE_ENV`) is open; False if a signal (bringup stopping it) came first."""
@@ -142,6 +166,7 @@ def node_main(role: str, prepare: Callable[[Any], Callable[[], Any]], ros_args: 
     A :class:`~ship_base.config.ConfigError` from either (a bad run file or settings, a parameters file with a bad
     value) is one line ``<role>: <reason>`` on stderr and exit :data:`STARTUP_FAILURE`; 0 otherwise.
     """
+    die_with_parent()
     rosenv.configure()
     try:
         run_node(prepare(rosenv.link_key()), list(ros_args), **run)
