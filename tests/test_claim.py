@@ -99,9 +99,10 @@ def test_a_sigkilled_holder_leaves_the_lock_free(tmp_path):
     assert HostLock("3", tmp_path).held  # the kernel released it with the process: no stale lock
 
 
-def _two_at_once(tmp_path: Path, envs: list[dict]) -> str:
+def _two_at_once(tmp_path: Path, envs: list[dict], late: bool = False) -> str:
     """Two bringups of one short scenario started at the same moment: exactly one runs, the other exits 2 before any
-    node, naming a free domain, and leaves no log."""
+    node, naming a free domain, and leaves no log; with ``late``, or it found the other only after its window and
+    stopped its own graph then (a log, and the line says so)."""
     scenario = write_scenario(tmp_path, {"vessel": "ore_carrier", "duration_s": 5, "setpoints": [{"time_s": 0, "course_deg": 10}]}, "short")
     procs = [subprocess.Popen([*BRINGUP, "--scenario", str(scenario), "--log-dir", str(tmp_path / f"logs{i}")],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env={**os.environ, **env})
@@ -111,8 +112,12 @@ def _two_at_once(tmp_path: Path, envs: list[dict]) -> str:
     assert codes == [0, 2], [(c, err[-1500:]) for c, _, err in results]
     refused = next(err for code, _, err in results if code == 2)
     assert "is taken by another ship-bridge graph" in refused and "Traceback" not in refused, refused
-    runs = [list(Path(tmp_path / f"logs{i}").glob("*/*.mcap")) for i in range(2)]
-    assert sorted(len(r) for r in runs) == [0, 1]  # the refused one left no log
+    runs = [len(list(Path(tmp_path / f"logs{i}").glob("*/*.mcap"))) for i in range(2)]
+    left = runs[[code for code, _, _ in results].index(2)]
+    if late and left:
+        assert "this graph stopped" in refused, refused
+    else:
+        assert sorted(runs) == [0, 1]  # the refused one left no log
     return refused
 
 
@@ -126,10 +131,12 @@ def test_of_two_bringups_started_at_the_same_moment_exactly_one_runs(tmp_path):
 @pytest.mark.graph
 def test_where_discovery_reaches_past_the_host_the_graphs_own_discovery_decides(tmp_path):
     """Each bringup with a temporary directory of its own (no lock can see the other) and a static peer (discovery
-    reaches past the lock's host): after the window, the older claim runs."""
+    reaches past the lock's host): after the window, the older claim runs. Beside two busy loops and two other test
+    workers discovery once took longer than the window: the younger started, found the older at a later look and
+    stopped (the documented late case; the lock has no such case)."""
     envs = []
     for i in range(2):
         (tmp_path / f"tmp{i}").mkdir()
         envs.append({"TMPDIR": str(tmp_path / f"tmp{i}"), "ROS_STATIC_PEERS": "127.0.0.1"})
-    refused = _two_at_once(tmp_path, envs)
+    refused = _two_at_once(tmp_path, envs, late=True)
     assert "is older than this one's" in refused, refused
