@@ -36,6 +36,10 @@ def client_context(graph):
         rclpy.try_shutdown(context=context)
 
 
+#: The depth of the client's state subscription: what can queue while it does not spin.
+STATE_DEPTH = 10
+
+
 class Bridge:
     """The test's own ROS client of the graph: sim time from /ship/state, the announced course, parameter calls."""
 
@@ -49,7 +53,8 @@ class Bridge:
         self.t = 0.0
         self.rtf = rtf
         self.courses: list[float] = []
-        self.node.create_subscription(JointState, T.STATE.name, self._on_state, 10)
+        self.states = 0  # states taken
+        self.node.create_subscription(JointState, T.STATE.name, self._on_state, STATE_DEPTH)
         self.node.create_subscription(JointState, T.SET_COURSE.name, lambda m: self.courses.append(math.degrees(m.position[0]) % 360.0),
                                       T.SET_COURSE.qos.subscriber())
         self.ex = SingleThreadedExecutor(context=context)
@@ -57,6 +62,7 @@ class Bridge:
         self.clients = {n: AsyncParameterClient(self.node, n) for n in (T.AUTOPILOT, T.STABILIZER, T.PLANT)}
 
     def _on_state(self, m) -> None:
+        self.states += 1
         if m.header.frame_id.endswith("/base_link_frd"):
             self.t = C.stamp_ns(m.header.stamp) * 1e-9
 
@@ -64,7 +70,14 @@ class Bridge:
         spin_until(self.ex.spin_once, cond, timeout, what)
 
     def sail(self, seconds: float) -> None:
-        """Wait ``seconds`` of sim time."""
+        """Wait ``seconds`` of sim time from the graph's present.
+
+        The states queued while the test did not spin (it waited for an outside process) are taken first, so the
+        sail does not start from a stale time: a wait for the order's announcement came true before the queued states
+        had moved ``t`` on, and a 200 s turn got 143 s.
+        """
+        seen = self.states
+        self.until(lambda: self.states > seen + STATE_DEPTH, 10 * STATE_DEPTH / self.rtf + 10, "the queued states")
         end = self.t + seconds
         self.until(lambda: self.t >= end, 10 * seconds / self.rtf + 10, f"{seconds} s of sim time")
 
