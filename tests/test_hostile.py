@@ -3,7 +3,8 @@
 One live ore-carrier graph (``--restart``, 10x real time) takes, in order: a user's one-shot order,
 a fuzz of 10,000 setpoints and 20,000 malformed commands, states of another graph and a forged one, absurd
 one-shot orders, bad ``/clock`` messages, a rudder bias on the stabilizer's topic, copies of the graph's frame_id
-and stamps on every command topic and on ``/ship/state``, a flood of 10,000 setpoints, a second bringup on the same domain, the autopilot killed, the recorder killed. The outside
+and stamps on every command topic and on ``/ship/state``, a flood of 10,000 setpoints, a second bringup on the
+same domain, the autopilot killed, the recorder killed. The outside
 processes are plain rclpy (``tests/hostile_peer.py``). Each test below asserts one attack, from what the
 session saw and from the MCAP log, the summary and ``/diagnostics`` of that one run: a refused message is
 told apart in the log by what its attack sends. One graph takes them all (a bringup per attack would cost
@@ -177,6 +178,10 @@ def session(tmp_path_factory) -> Attacks:
         watcher = Watcher(context)
         watcher.until(lambda: len(watcher.states) > 20, 60, "the graph's first states")
         on_course = lambda: _off(watcher.heading_deg(), 10.0) < 1.0  # noqa: E731
+        # the two attacks with foreign states (the states and the copy) far apart, each after the autopilot's
+        # foreign_input alarm has cleared (10 s after the last): each must raise it anew, not find it still up
+        clear = lambda: watcher.until(lambda: watcher.alarms.get("autopilot/foreign_input", 0) == 0, 60,  # noqa: E731
+                                      "the foreign_input alarm to be clear")
         with attacks.attack("order") as out:  # a user's order, the way ros2 topic pub --once does it with its default wait
             out["sent"] = peer("order", 10.0)
             watcher.until(lambda: watcher.courses and watcher.courses[-1] == pytest.approx(10.0), 10, "the order to be taken")
@@ -194,10 +199,8 @@ def session(tmp_path_factory) -> Attacks:
             watcher.until(settled, 30, f"the last good course (010) to be steered (heading {watcher.heading_deg():.1f}, "
                                        f"last announced {watcher.courses[-3:]})")
             out["course"], out["heading"] = watcher.courses[-1], watcher.heading_deg()
-        # the two attacks with foreign states (this one and the copy) far apart: each must raise the autopilot's
-        # foreign_input alarm anew, not find it still up from the other (it clears 10 s after the last)
         with attacks.attack("states") as out:
-            watcher.until(lambda: watcher.alarms.get("autopilot/foreign_input", 0) == 0, 60, "the foreign_input alarm to be clear")
+            clear()
             out["sent"] = peer("states")
         with attacks.attack("bad_orders") as out:  # ros2 topic pub --once of absurd courses
             watcher.sail(1.0)
@@ -212,7 +215,7 @@ def session(tmp_path_factory) -> Attacks:
             out["sent"] = peer("bias", 3.0)
             out["heading_after"] = watcher.sail(10.0)
         with attacks.attack("copy") as out:
-            watcher.until(lambda: watcher.alarms.get("autopilot/foreign_input", 0) == 0, 60, "the foreign_input alarm to be clear")
+            clear()
             out["heading_before"] = watcher.sail(1.0)
             out["sent"] = peer("copy", 5.0)
             out["heading_after"] = watcher.sail(20.0)
