@@ -69,17 +69,22 @@ class Bridge:
     def until(self, cond, timeout: float, what: str) -> None:
         spin_until(self.ex.spin_once, cond, timeout, what)
 
-    def sail(self, seconds: float) -> None:
-        """Wait ``seconds`` of sim time from the graph's present.
-
-        The states queued while the test did not spin (it waited for an outside process) are taken first, so the
-        sail does not start from a stale time: a wait for the order's announcement came true before the queued states
-        had moved ``t`` on, and a 200 s turn got 143 s.
-        """
+    def _present(self) -> float:
+        """The graph's sim time now: the states queued while the test did not spin (it waited for an outside process)
+        taken first. (A wait for the order's announcement came true before the queued states had moved ``t`` on, and
+        a 200 s turn sailed from that stale time got 143 s.)"""
         seen = self.states
         self.until(lambda: self.states > seen + STATE_DEPTH, 10 * STATE_DEPTH / self.rtf + 10, "the queued states")
-        end = self.t + seconds
-        self.until(lambda: self.t >= end, 10 * seconds / self.rtf + 10, f"{seconds} s of sim time")
+        return self.t
+
+    def sail(self, seconds: float) -> None:
+        """Wait ``seconds`` of sim time from the graph's present."""
+        self.sail_to(self._present() + seconds)
+
+    def sail_to(self, t_end: float) -> None:
+        """Wait until the graph's sim time [s] is ``t_end``."""
+        left = t_end - self._present()
+        self.until(lambda: self.t >= t_end, 10 * max(left, 0.0) / self.rtf + 10, f"sim time {t_end:g} s ({left:g} s on)")
 
     def _call(self, future, what: str):
         self.until(future.done, 10, what)

@@ -223,7 +223,7 @@ def session(tmp_path_factory):
             vandal.shutdown(socket.SHUT_WR)  # the gateway reads to this end, then closes: every line was taken
             bridge.until(lambda: not drained.thread.is_alive(), 60, "the gateway to take the hostile lines")
         out["flood"] = (wall0, time.monotonic())
-        bridge.sail(out["leg_at"] + ON_LEG - bridge.t)
+        bridge.sail_to(out["leg_at"] + ON_LEG)
         plotter.stop()
         out["plotter_lines"] = plotter.sent
         out["result"] = graph.stop(timeout=60)

@@ -49,8 +49,7 @@ def track(tmp_path_factory):
         bridge = Bridge(context, RTF)
         _, err = route.communicate(timeout=120)
         assert route.returncode == 0, err[-2000:]
-        bridge.sail(1.0)  # the sim time the route went in (the client did not spin while the peer ran)
-        bridge.sail(DRIFT_AT - bridge.t)
+        bridge.sail_to(DRIFT_AT)
         ok, reason = bridge.set(T.PLANT, "current.direction_deg", 90.0)
         assert ok, reason
         for speed, sail in ((DRIFT_KN, 100.0), (0.0, 180.0)):  # off the track within some 40 s; back within 150 s

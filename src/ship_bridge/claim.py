@@ -160,7 +160,7 @@ class Claim:
     def result(self) -> Optional[str]:
         """Why this domain is taken (one line), or None (this graph may start): at once where the host's lock decides,
         after the first look of discovery otherwise."""
-        if not (self.local and self.lock.held):
+        if not self.local:  # (refused by the lock, the claim has looked already)
             self._looked.wait()
         if self.conflict is None:
             return None
